@@ -1,0 +1,51 @@
+//! The vertex connection Laplacian of the Vector Heat Method (Sharp, Soliman & Crane 2019),
+//! a complex Hermitian positive semi-definite `#V × #V` matrix.
+//!
+//! With `θ` the polar coordinates of [`super::polar_coordinates`], the transport of a
+//! tangent vector from `i` to `j` along edge `ij` is the unit complex number
+//! `r_ij = exp(i(θ_ji + π − θ_ij))` (so `r_ji = conj(r_ij)`). Each face corner opposite
+//! edge `ij`, with half-cotangent weight `w = ½ cot`, adds
+//! `L_ii += w, L_jj += w, L_ij −= w·r_ji, L_ji −= w·r_ij`, i.e.
+//! `uᴴ L u = Σ_edges w_ij |u_j − r_ij u_i|²`: the discrete Dirichlet energy of a vector
+//! field, zero exactly on parallel fields. This is geometry-central's
+//! `vertexConnectionLaplacian` (cotangents without a denominator guard), in our frames.
+
+use super::half_cot;
+use super::PolarCoordinates;
+use crate::mesh::TriMesh;
+use crate::sparse::{Csr, Triplets};
+use num_complex::Complex64;
+
+/// The transport `r_ij` from `i` to `j` (`None` when `ij` is not an edge).
+pub(crate) fn transport(polar: &PolarCoordinates, i: usize, j: usize) -> Option<Complex64> {
+    let (tij, tji) = (polar.angle(i, j)?, polar.angle(j, i)?);
+    Some(Complex64::from_polar(
+        1.0,
+        tji + core::f64::consts::PI - tij,
+    ))
+}
+
+/// Builds the connection Laplacian (see the module docs).
+pub fn connection_laplacian(mesh: &TriMesh, polar: &PolarCoordinates) -> Csr<Complex64> {
+    let n = mesh.n_vertices();
+    let v = mesh.vertices();
+    let mut t = Triplets::with_capacity(n, n, 12 * mesh.n_faces());
+    for f in mesh.faces() {
+        for c in 0..3 {
+            let (i, j, k) = (
+                f[c] as usize,
+                f[(c + 1) % 3] as usize,
+                f[(c + 2) % 3] as usize,
+            );
+            let w = half_cot(v[i], v[j], v[k], 0.0);
+            let w = if w.is_finite() { w } else { 0.0 };
+            let rij = transport(polar, i, j).unwrap_or(Complex64::new(1.0, 0.0));
+            let wc = Complex64::new(w, 0.0);
+            t.push(i, i, wc);
+            t.push(j, j, wc);
+            t.push(i, j, -(rij.conj() * w));
+            t.push(j, i, -(rij * w));
+        }
+    }
+    t.into_csr()
+}

@@ -1,0 +1,299 @@
+//! NumPy `.npz` archives: a ZIP file of `.npy` members named `NAME.npy`.
+//!
+//! The writer produces an uncompressed (`STORED`) ZIP with CRC-32 checksums, readable by
+//! `numpy.load`. The reader accepts STORED members, including the ZIP64 extra fields that
+//! `numpy.savez` writes; it walks the central directory and verifies each CRC.
+//! Compressed archives (`savez_compressed`) are refused with a clear error.
+
+use super::npy::NpyArray;
+use crate::error::{Error, Format, ParseErrorKind, Result};
+use alloc::string::String;
+use alloc::vec::Vec;
+
+const CRC_TABLE: [u32; 256] = {
+    let mut t = [0u32; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u32;
+        let mut k = 0;
+        while k < 8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+            k += 1;
+        }
+        t[i] = c;
+        i += 1;
+    }
+    t
+};
+
+/// CRC-32 (IEEE 802.3), as used by ZIP.
+pub fn crc32(data: &[u8]) -> u32 {
+    let mut c = 0xFFFF_FFFFu32;
+    for &b in data {
+        c = CRC_TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
+    }
+    c ^ 0xFFFF_FFFF
+}
+
+/// Builds an `.npz` archive in memory.
+#[derive(Default)]
+pub struct NpzWriter {
+    out: Vec<u8>,
+    central: Vec<u8>,
+    entries: u16,
+}
+
+impl NpzWriter {
+    /// An empty archive.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds `array` under `name` (stored as `name.npy`).
+    pub fn add(&mut self, name: &str, array: &NpyArray) -> Result<()> {
+        let data = array.to_bytes();
+        let fname = alloc::format!("{name}.npy");
+        if data.len() > u32::MAX as usize - 1
+            || self.out.len() + data.len() > u32::MAX as usize - 1
+            || self.entries == u16::MAX
+        {
+            return Err(Error::LimitExceeded {
+                what: "bytes in an npz archive (ZIP64 is not written)",
+                limit: u32::MAX as usize,
+                requested: self.out.len() + data.len(),
+            });
+        }
+        let crc = crc32(&data);
+        let offset = self.out.len() as u32;
+        let size = data.len() as u32;
+        let n = fname.len() as u16;
+        // Local file header.
+        let local: [&[u8]; 11] = [
+            &0x0403_4b50u32.to_le_bytes(),
+            &20u16.to_le_bytes(),   // version needed
+            &0u16.to_le_bytes(),    // flags
+            &0u16.to_le_bytes(),    // method: stored
+            &0u16.to_le_bytes(),    // time
+            &0x21u16.to_le_bytes(), // date 1980-01-01
+            &crc.to_le_bytes(),
+            &size.to_le_bytes(),
+            &size.to_le_bytes(),
+            &n.to_le_bytes(),
+            &0u16.to_le_bytes(),
+        ];
+        for p in local {
+            self.out.extend_from_slice(p);
+        }
+        self.out.extend_from_slice(fname.as_bytes());
+        self.out.extend_from_slice(&data);
+        let central: [&[u8]; 17] = [
+            &0x0201_4b50u32.to_le_bytes(),
+            &20u16.to_le_bytes(), // made by
+            &20u16.to_le_bytes(), // needed
+            &0u16.to_le_bytes(),
+            &0u16.to_le_bytes(),
+            &0u16.to_le_bytes(),
+            &0x21u16.to_le_bytes(),
+            &crc.to_le_bytes(),
+            &size.to_le_bytes(),
+            &size.to_le_bytes(),
+            &n.to_le_bytes(),
+            &0u16.to_le_bytes(), // extra
+            &0u16.to_le_bytes(), // comment
+            &0u16.to_le_bytes(), // disk
+            &0u16.to_le_bytes(), // internal attrs
+            &0u32.to_le_bytes(), // external attrs
+            &offset.to_le_bytes(),
+        ];
+        for p in central {
+            self.central.extend_from_slice(p);
+        }
+        self.central.extend_from_slice(fname.as_bytes());
+        self.entries += 1;
+        Ok(())
+    }
+
+    /// Finishes the archive and returns its bytes.
+    pub fn finish(mut self) -> Vec<u8> {
+        let cd_offset = self.out.len() as u32;
+        let cd_size = self.central.len() as u32;
+        self.out.extend_from_slice(&self.central);
+        self.out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
+        self.out.extend_from_slice(&[0, 0, 0, 0]);
+        self.out.extend_from_slice(&self.entries.to_le_bytes());
+        self.out.extend_from_slice(&self.entries.to_le_bytes());
+        self.out.extend_from_slice(&cd_size.to_le_bytes());
+        self.out.extend_from_slice(&cd_offset.to_le_bytes());
+        self.out.extend_from_slice(&0u16.to_le_bytes());
+        self.out
+    }
+}
+
+fn zerr(kind: ParseErrorKind, at: usize) -> Error {
+    Error::Parse {
+        format: Format::Npz,
+        line: at,
+        binary: true,
+        kind,
+    }
+}
+
+fn u16_at(b: &[u8], i: usize) -> Result<u16> {
+    b.get(i..i + 2)
+        .map(|s| u16::from_le_bytes([s[0], s[1]]))
+        .ok_or(zerr(ParseErrorKind::UnexpectedEof, i))
+}
+fn u32_at(b: &[u8], i: usize) -> Result<u32> {
+    b.get(i..i + 4)
+        .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+        .ok_or(zerr(ParseErrorKind::UnexpectedEof, i))
+}
+fn u64_at(b: &[u8], i: usize) -> Result<u64> {
+    b.get(i..i + 8)
+        .map(|s| u64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]]))
+        .ok_or(zerr(ParseErrorKind::UnexpectedEof, i))
+}
+
+/// Reads every member of an `.npz` archive, as `(name without ".npy", array)`.
+pub fn read_npz(b: &[u8]) -> Result<Vec<(String, NpyArray)>> {
+    // Find the end-of-central-directory record (it may be followed by a comment).
+    let min = b.len().saturating_sub(22 + 65535);
+    let eocd = (min..=b.len().saturating_sub(22))
+        .rev()
+        .find(|&i| b.len() >= 22 && b[i..i + 4] == 0x0605_4b50u32.to_le_bytes())
+        .ok_or(zerr(ParseErrorKind::BadHeader, 0))?;
+    let mut entries = u16_at(b, eocd + 10)? as u64;
+    let mut cd = u32_at(b, eocd + 16)? as u64;
+    // ZIP64 end-of-central-directory locator, if present.
+    if eocd >= 20 && u32_at(b, eocd - 20)? == 0x0706_4b50 {
+        let z = u64_at(b, eocd - 20 + 8)? as usize;
+        if u32_at(b, z)? != 0x0606_4b50 {
+            return Err(zerr(ParseErrorKind::BadHeader, z));
+        }
+        entries = u64_at(b, z + 32)?;
+        cd = u64_at(b, z + 48)?;
+    }
+    let mut pos = usize::try_from(cd).map_err(|_| zerr(ParseErrorKind::BadHeader, eocd))?;
+    let mut out = Vec::new();
+    for _ in 0..entries {
+        if u32_at(b, pos)? != 0x0201_4b50 {
+            return Err(zerr(ParseErrorKind::BadHeader, pos));
+        }
+        let method = u16_at(b, pos + 10)?;
+        let crc = u32_at(b, pos + 16)?;
+        let mut csize = u32_at(b, pos + 20)? as u64;
+        let usize_ = u32_at(b, pos + 24)? as u64;
+        let nlen = u16_at(b, pos + 28)? as usize;
+        let xlen = u16_at(b, pos + 30)? as usize;
+        let clen = u16_at(b, pos + 32)? as usize;
+        let mut local = u32_at(b, pos + 42)? as u64;
+        let name = b
+            .get(pos + 46..pos + 46 + nlen)
+            .ok_or(zerr(ParseErrorKind::UnexpectedEof, pos))?;
+        let extra = b
+            .get(pos + 46 + nlen..pos + 46 + nlen + xlen)
+            .ok_or(zerr(ParseErrorKind::UnexpectedEof, pos))?;
+        // ZIP64 extended information: present fields are those stored as 0xFFFFFFFF.
+        let mut x = 0;
+        while x + 4 <= extra.len() {
+            let id = u16::from_le_bytes([extra[x], extra[x + 1]]);
+            let len = u16::from_le_bytes([extra[x + 2], extra[x + 3]]) as usize;
+            if id == 1 {
+                let mut f = x + 4;
+                let mut take = |v: &mut u64| -> Result<()> {
+                    if *v == 0xFFFF_FFFF {
+                        *v = u64_at(extra, f)?;
+                        f += 8;
+                    }
+                    Ok(())
+                };
+                let mut us = usize_;
+                take(&mut us)?;
+                take(&mut csize)?;
+                take(&mut local)?;
+            }
+            x += 4 + len;
+        }
+        if method != 0 {
+            return Err(zerr(
+                ParseErrorKind::Unsupported("compressed npz member (write it with numpy.savez)"),
+                pos,
+            ));
+        }
+        let l = usize::try_from(local).map_err(|_| zerr(ParseErrorKind::BadHeader, pos))?;
+        if u32_at(b, l)? != 0x0403_4b50 {
+            return Err(zerr(ParseErrorKind::BadHeader, l));
+        }
+        let start = l + 30 + u16_at(b, l + 26)? as usize + u16_at(b, l + 28)? as usize;
+        let len = usize::try_from(csize).map_err(|_| zerr(ParseErrorKind::BadHeader, pos))?;
+        let data = start
+            .checked_add(len)
+            .and_then(|e| b.get(start..e))
+            .ok_or(zerr(ParseErrorKind::UnexpectedEof, start))?;
+        if crc32(data) != crc {
+            return Err(zerr(ParseErrorKind::Invalid("CRC mismatch"), start));
+        }
+        let name = core::str::from_utf8(name).map_err(|_| zerr(ParseErrorKind::BadHeader, pos))?;
+        let name = name.strip_suffix(".npy").unwrap_or(name);
+        out.push((String::from(name), NpyArray::from_bytes(data)?));
+        pos += 46 + nlen + xlen + clen;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::npy::NpyData;
+    use num_complex::Complex64;
+
+    #[test]
+    fn crc_known_value() {
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+    }
+
+    #[test]
+    fn round_trip() {
+        let a = NpyArray::new(
+            alloc::vec![2, 3],
+            NpyData::F64(alloc::vec![1.0, 2.0, 3.0, 4.0, 5.0, -6.5]),
+        )
+        .unwrap();
+        let c = NpyArray::new(
+            alloc::vec![2],
+            NpyData::C128(alloc::vec![
+                Complex64::new(1.0, -2.0),
+                Complex64::new(0.5, 3.0)
+            ]),
+        )
+        .unwrap();
+        let i = NpyArray::new(alloc::vec![1, 3], NpyData::I64(alloc::vec![7, -8, 9])).unwrap();
+        let mut w = NpzWriter::new();
+        w.add("a", &a).unwrap();
+        w.add("c", &c).unwrap();
+        w.add("faces", &i).unwrap();
+        let bytes = w.finish();
+        let r = read_npz(&bytes).unwrap();
+        assert_eq!(r.len(), 3);
+        assert_eq!(r[0], (String::from("a"), a));
+        assert_eq!(r[1], (String::from("c"), c));
+        assert_eq!(r[2], (String::from("faces"), i));
+        let mut bad = bytes.clone();
+        bad[60] ^= 1;
+        assert!(read_npz(&bad).is_err());
+        assert!(read_npz(&bytes[..bytes.len() - 5]).is_err());
+    }
+
+    #[test]
+    fn header_is_64_aligned() {
+        let a = NpyArray::new(alloc::vec![5], NpyData::F32(alloc::vec![0.0; 5])).unwrap();
+        let b = a.to_bytes();
+        let h = u16::from_le_bytes([b[8], b[9]]) as usize;
+        assert_eq!((10 + h) % 64, 0);
+        assert_eq!(NpyArray::from_bytes(&b).unwrap(), a);
+    }
+}

@@ -1,0 +1,34 @@
+//! # duofm-kernel
+//!
+//! The numerical kernel of **duofm**, a Rust implementation of *Deep Orientation-Aware
+//! Functional Maps* (DUO-FM, Donati, Corman & Ovsjanikov, CVPR 2022).
+//!
+//! The crate is `#![no_std]` + `alloc`: it runs on a microcontroller-class target, in a
+//! browser (WebAssembly) and natively. Everything that depends on input returns
+//! [`Result`]`<_, `[`Error`]`>`; no input file can make it panic.
+//!
+//! Layout (one concept per module):
+//! - [`scalar`]: the [`Scalar`](scalar::Scalar) trait shared by real and complex code;
+//! - [`sparse`]: compressed-row sparse matrices and their products;
+//! - [`mesh`]: the triangle mesh, its topology report, clean-up and normalisation;
+//! - [`io`]: readers (OFF, OBJ, PLY, STL) and writers (OFF, OBJ, PLY) over `&[u8]`, and
+//!   NumPy `.npy`/`.npz` containers;
+//! - [`geometry`]: the operators DUO-FM precomputes per shape (cotan Laplacian, masses,
+//!   normals and tangent frames, DiffusionNet gradients, the vector-heat connection
+//!   Laplacian and the complex 1-ring gradient).
+#![cfg_attr(not(feature = "std"), no_std)]
+#![warn(missing_docs)]
+
+extern crate alloc;
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod error;
+pub mod geometry;
+pub mod io;
+pub mod mesh;
+pub mod scalar;
+pub mod sparse;
+
+pub use error::{Error, Result};
+pub use num_complex::Complex64;

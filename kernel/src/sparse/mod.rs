@@ -1,0 +1,14 @@
+//! Sparse matrices.
+//!
+//! - [`Csr`]: compressed sparse row storage, generic over a [`Scalar`](crate::scalar::Scalar)
+//!   (real or complex), with products against vectors and dense row-major blocks;
+//! - [`Triplets`]: a coordinate-format builder whose duplicates are summed when converted.
+//!
+//! Explicitly stored zeros are kept: the *pattern* of a matrix is meaningful (DiffusionNet
+//! reads the mesh edges off the pattern of the cotan Laplacian).
+
+mod csr;
+mod triplets;
+
+pub use csr::Csr;
+pub use triplets::Triplets;
