@@ -6,6 +6,7 @@
 
 mod clean;
 mod normalize;
+pub mod shapes;
 mod topology;
 pub(crate) mod tri_mesh;
 pub(crate) use tri_mesh as tri_mesh_ops;

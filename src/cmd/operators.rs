@@ -1,0 +1,60 @@
+//! `duofm operators MESH --out FILE.npz [--no-normalize]`.
+
+use crate::load::load;
+use crate::npz_out::{csr, dense};
+use duofm_kernel::geometry::ShapeOperators;
+use duofm_kernel::io::npy::NpyData;
+use duofm_kernel::io::npz::NpzWriter;
+use std::path::Path;
+use std::time::Instant;
+
+/// Computes the operators and writes the `.npz` (array names are a contract; see the
+/// README).
+pub fn operators(path: &Path, out: &Path, normalize: bool) -> Result<(), String> {
+    let t0 = Instant::now();
+    let l = load(path, normalize)?;
+    let ops = ShapeOperators::compute(&l.mesh).map_err(|e| format!("{}: {e}", path.display()))?;
+    let n = l.mesh.n_vertices();
+    let mut w = NpzWriter::new();
+    let flat = |v: &[[f64; 3]]| NpyData::F64(v.iter().flatten().copied().collect());
+    dense(&mut w, "vertices", vec![n, 3], flat(l.mesh.vertices()))?;
+    dense(
+        &mut w,
+        "faces",
+        vec![l.mesh.n_faces(), 3],
+        NpyData::I64(l.mesh.faces().iter().flatten().map(|&i| i as i64).collect()),
+    )?;
+    dense(
+        &mut w,
+        "vertex_map",
+        vec![n],
+        NpyData::I64(l.report.vertex_map.iter().map(|&i| i as i64).collect()),
+    )?;
+    dense(&mut w, "mass", vec![n], NpyData::F64(ops.mass.clone()))?;
+    dense(
+        &mut w,
+        "mass_voronoi",
+        vec![n],
+        NpyData::F64(ops.mass_voronoi.clone()),
+    )?;
+    dense(
+        &mut w,
+        "frames",
+        vec![n, 3, 3],
+        NpyData::F64(ops.frames.iter().flatten().flatten().copied().collect()),
+    )?;
+    csr(&mut w, "L", &ops.laplacian)?;
+    csr(&mut w, "gradX", &ops.grad_x)?;
+    csr(&mut w, "gradY", &ops.grad_y)?;
+    csr(&mut w, "Lconn", &ops.connection_laplacian)?;
+    csr(&mut w, "gradC", &ops.grad_complex)?;
+    std::fs::write(out, w.finish()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    eprintln!(
+        "duofm: {} vertices, {} faces -> {} ({:.2} s)",
+        n,
+        l.mesh.n_faces(),
+        out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
