@@ -48,13 +48,8 @@ pub fn complex_gradient(mesh: &TriMesh, polar: &PolarCoordinates) -> Csr<Complex
         let dev = libm::sqrt(0.25 * (p - r) * (p - r) + q * q);
         let (l1, l2) = (mean + dev, mean - dev);
         // Unit eigenvector for l1.
-        let (mut c, mut s) = if q.abs() > 0.0 {
-            (l1 - r, q)
-        } else if p >= r {
-            (1.0, 0.0)
-        } else {
-            (0.0, 1.0)
-        };
+        // Of the two algebraically equivalent forms, take the one without cancellation.
+        let (mut c, mut s) = if p >= r { (l1 - r, q) } else { (q, l1 - p) };
         let nn = libm::sqrt(c * c + s * s);
         if nn > 0.0 {
             c /= nn;

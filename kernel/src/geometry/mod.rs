@@ -48,3 +48,6 @@ pub(crate) fn half_cot(pi: [f64; 3], pj: [f64; 3], pk: [f64; 3], eps: f64) -> f6
     let (a, b) = (sub(pi, pk), sub(pj, pk));
     0.5 * dot(a, b) / (norm(cross(a, b)) + eps)
 }
+
+#[cfg(test)]
+mod tests;
