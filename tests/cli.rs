@@ -12,7 +12,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn duofm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_duofm")).args(args).output().expect("run duofm")
+    Command::new(env!("CARGO_BIN_EXE_duofm"))
+        .args(args)
+        .output()
+        .expect("run duofm")
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -46,7 +49,10 @@ fn info_json_reports_counts_topology_and_cleanup() {
     let p = data.join("robustness/libigl_tests/degenerated.obj");
     let o = duofm(&["info", p.to_str().unwrap(), "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!((v["vertices"].as_u64(), v["faces"].as_u64()), (Some(7), Some(24)));
+    assert_eq!(
+        (v["vertices"].as_u64(), v["faces"].as_u64()),
+        (Some(7), Some(24))
+    );
     assert_eq!(v["nonmanifold_edges"], 6);
     assert_eq!(v["cleanup"]["removed_duplicate_faces"], 12);
     assert_eq!(v["cleaned"]["faces"], 12);
@@ -58,8 +64,18 @@ fn info_json_reports_counts_topology_and_cleanup() {
     assert_eq!(v["cleanup"]["removed_unreferenced_vertices"], 5005);
 }
 
-fn csr_from(arrays: &std::collections::HashMap<String, duofm_kernel::io::npy::NpyArray>, name: &str) -> Csr<f64> {
-    let ints = |k: &str| -> Vec<usize> { arrays[k].to_i64().unwrap().iter().map(|&x| x as usize).collect() };
+fn csr_from(
+    arrays: &std::collections::HashMap<String, duofm_kernel::io::npy::NpyArray>,
+    name: &str,
+) -> Csr<f64> {
+    let ints = |k: &str| -> Vec<usize> {
+        arrays[k]
+            .to_i64()
+            .unwrap()
+            .iter()
+            .map(|&x| x as usize)
+            .collect()
+    };
     let shape = ints(&format!("{name}_shape"));
     Csr::from_parts(
         shape[0],
@@ -76,27 +92,52 @@ fn operators_npz_has_the_contract_arrays() {
     let mesh = tmp("demo_ops.obj");
     demo(&mesh);
     let out = tmp("demo_ops.npz");
-    let o = duofm(&["operators", mesh.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = duofm(&[
+        "operators",
+        mesh.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let arrays: std::collections::HashMap<_, _> = read_npz(&std::fs::read(&out).unwrap()).unwrap().into_iter().collect();
+    let arrays: std::collections::HashMap<_, _> = read_npz(&std::fs::read(&out).unwrap())
+        .unwrap()
+        .into_iter()
+        .collect();
     let n = 162;
     assert_eq!(arrays["vertices"].shape, vec![n, 3]);
     assert_eq!(arrays["faces"].shape, vec![320, 3]);
-    assert!(matches!(arrays["faces"].data, duofm_kernel::io::npy::NpyData::I64(_)));
+    assert!(matches!(
+        arrays["faces"].data,
+        duofm_kernel::io::npy::NpyData::I64(_)
+    ));
     assert_eq!(arrays["mass"].shape, vec![n]);
     assert_eq!(arrays["mass_voronoi"].shape, vec![n]);
     assert_eq!(arrays["frames"].shape, vec![n, 3, 3]);
     for name in ["L", "gradX", "gradY", "Lconn", "gradC"] {
         for part in ["indptr", "indices", "data", "shape"] {
-            assert!(arrays.contains_key(&format!("{name}_{part}")), "missing {name}_{part}");
+            assert!(
+                arrays.contains_key(&format!("{name}_{part}")),
+                "missing {name}_{part}"
+            );
         }
-        assert_eq!(arrays[&format!("{name}_shape")].to_i64().unwrap(), vec![n as i64, n as i64]);
+        assert_eq!(
+            arrays[&format!("{name}_shape")].to_i64().unwrap(),
+            vec![n as i64, n as i64]
+        );
     }
-    assert!(matches!(arrays["Lconn_data"].data, duofm_kernel::io::npy::NpyData::C128(_)));
-    assert!(matches!(arrays["gradC_data"].data, duofm_kernel::io::npy::NpyData::C128(_)));
+    assert!(matches!(
+        arrays["Lconn_data"].data,
+        duofm_kernel::io::npy::NpyData::C128(_)
+    ));
+    assert!(matches!(
+        arrays["gradC_data"].data,
+        duofm_kernel::io::npy::NpyData::C128(_)
+    ));
     // Normalised: unit area; and the values are the kernel's.
     let v = arrays["vertices"].to_f64().unwrap();
-    let m = duofm_kernel::io::read_obj(&std::fs::read(&mesh).unwrap(), &Default::default()).unwrap().mesh;
+    let m = duofm_kernel::io::read_obj(&std::fs::read(&mesh).unwrap(), &Default::default())
+        .unwrap()
+        .mesh;
     let (mut m, _) = clean(&m).unwrap();
     normalize_unit_area(&mut m).unwrap();
     let flat: Vec<f64> = m.vertices().iter().flatten().copied().collect();
@@ -109,11 +150,23 @@ fn operators_npz_has_the_contract_arrays() {
     assert!((area - 1.0).abs() < 1e-6);
 
     let raw = tmp("demo_raw.npz");
-    let o = duofm(&["operators", mesh.to_str().unwrap(), "--out", raw.to_str().unwrap(), "--no-normalize"]);
+    let o = duofm(&[
+        "operators",
+        mesh.to_str().unwrap(),
+        "--out",
+        raw.to_str().unwrap(),
+        "--no-normalize",
+    ]);
     assert!(o.status.success());
-    let arrays: std::collections::HashMap<_, _> = read_npz(&std::fs::read(&raw).unwrap()).unwrap().into_iter().collect();
+    let arrays: std::collections::HashMap<_, _> = read_npz(&std::fs::read(&raw).unwrap())
+        .unwrap()
+        .into_iter()
+        .collect();
     let area: f64 = arrays["mass"].to_f64().unwrap().iter().sum();
-    assert!((area - 1.0).abs() > 0.1, "--no-normalize keeps the input scale");
+    assert!(
+        (area - 1.0).abs() > 0.1,
+        "--no-normalize keeps the input scale"
+    );
 }
 
 #[test]
@@ -135,11 +188,18 @@ fn bad_input_exits_2_with_one_line() {
         } else {
             let _ = std::fs::remove_file(&p);
         }
-        for args in [vec!["info", p.to_str().unwrap()], vec!["operators", p.to_str().unwrap(), "--out", "/dev/null"]] {
+        for args in [
+            vec!["info", p.to_str().unwrap()],
+            vec!["operators", p.to_str().unwrap(), "--out", "/dev/null"],
+        ] {
             let o = duofm(&args);
             let err = String::from_utf8_lossy(&o.stderr);
             assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-            assert_eq!(err.trim_end().lines().count(), 1, "{name}: one line, got {err:?}");
+            assert_eq!(
+                err.trim_end().lines().count(),
+                1,
+                "{name}: one line, got {err:?}"
+            );
             assert!(err.starts_with("duofm: error:"), "{name}: {err}");
         }
     }

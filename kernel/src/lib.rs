@@ -18,6 +18,7 @@
 //!   Laplacian and the complex 1-ring gradient).
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
+#![allow(clippy::needless_range_loop)]
 
 extern crate alloc;
 #[cfg(feature = "std")]

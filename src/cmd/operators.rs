@@ -31,8 +31,18 @@ pub fn operators(path: &Path, out: &Path, normalize: bool) -> Result<(), String>
         NpyData::I64(l.report.vertex_map.iter().map(|&i| i as i64).collect()),
     )?;
     if let Some(t) = &l.normalization {
-        dense(&mut w, "normalization_centroid", vec![3], NpyData::F64(t.centroid.to_vec()))?;
-        dense(&mut w, "normalization_scale", vec![1], NpyData::F64(vec![t.scale]))?;
+        dense(
+            &mut w,
+            "normalization_centroid",
+            vec![3],
+            NpyData::F64(t.centroid.to_vec()),
+        )?;
+        dense(
+            &mut w,
+            "normalization_scale",
+            vec![1],
+            NpyData::F64(vec![t.scale]),
+        )?;
     }
     dense(&mut w, "mass", vec![n], NpyData::F64(ops.mass.clone()))?;
     dense(

@@ -57,7 +57,7 @@ pub fn complex_gradient(mesh: &TriMesh, polar: &PolarCoordinates) -> Csr<Complex
         } else {
             (c, s) = (1.0, 0.0);
         }
-        let tol = (1e-15 * libm::sqrt(l1.max(0.0))).powi(2);
+        let tol = 1e-30 * l1.max(0.0);
         let inv1 = if l1 > tol && l1 > 0.0 { 1.0 / l1 } else { 0.0 };
         let inv2 = if l2 > tol && l2 > 0.0 { 1.0 / l2 } else { 0.0 };
         // (EᵀE)⁺ = inv1·u uᵀ + inv2·w wᵀ with u = (c, s), w = (−s, c).

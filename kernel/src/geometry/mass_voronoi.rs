@@ -21,12 +21,16 @@ pub fn mass_voronoi(mesh: &TriMesh) -> Vec<f64> {
     for (fi, f) in mesh.faces().iter().enumerate() {
         let p = f.map(|i| v[i as usize]);
         let d = |a: [f64; 3], b: [f64; 3]| {
-            libm::sqrt((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2))
+            libm::sqrt(
+                (a[0] - b[0]) * (a[0] - b[0])
+                    + (a[1] - b[1]) * (a[1] - b[1])
+                    + (a[2] - b[2]) * (a[2] - b[2]),
+            )
         };
         // l[c] is the length of the edge opposite corner c.
         let l = [d(p[1], p[2]), d(p[2], p[0]), d(p[0], p[1])];
         let area = mesh.face_area(fi);
-        let quads: [f64; 3] = if l.iter().any(|&x| !(x > 0.0)) {
+        let quads: [f64; 3] = if l.iter().any(|&x| x.is_nan() || x <= 0.0) {
             [area / 3.0; 3]
         } else {
             let cos = [

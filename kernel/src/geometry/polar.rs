@@ -122,7 +122,7 @@ pub fn polar_coordinates(mesh: &TriMesh, offsets: Option<&[f64]>) -> PolarCoordi
         let mut nfans = 0u32;
         let mut first_open = false;
         angle_sums.push(cs.iter().map(|c| c.alpha).sum());
-        while let Some(_) = used.iter().position(|u| !u) {
+        while used.iter().any(|u| !u) {
             // Start at an unused corner whose first edge ends no unused corner (open fan),
             // else at the unused corner of lowest face index (closed fan).
             let mut start = None;
@@ -135,7 +135,7 @@ pub fn polar_coordinates(mesh: &TriMesh, offsets: Option<&[f64]>) -> PolarCoordi
                     .enumerate()
                     .any(|(m, d)| !used[m] && m != k && d.b == c.a);
                 let better = |s: usize| cs[k].face < cs[s].face;
-                if !preceded && start.is_none_or(|s| better(s)) {
+                if !preceded && start.is_none_or(better) {
                     start = Some(k);
                 }
             }

@@ -34,14 +34,31 @@ fn random_rotation(rng: &mut vertex_normals::SplitMix) -> [[f64; 3]; 3] {
     let mut q = [0.0; 4];
     let mut n = 0.0;
     while n < 1e-3 {
-        q = [rng.next_f64() - 0.5, rng.next_f64() - 0.5, rng.next_f64() - 0.5, rng.next_f64() - 0.5];
+        q = [
+            rng.next_f64() - 0.5,
+            rng.next_f64() - 0.5,
+            rng.next_f64() - 0.5,
+            rng.next_f64() - 0.5,
+        ];
         n = libm::sqrt(q.iter().map(|x| x * x).sum());
     }
     let [w, x, y, z] = q.map(|c| c / n);
     [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-        [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ]
 }
 
@@ -261,7 +278,11 @@ fn flat_grid_gradient_is_exact_and_parallel_fields_are_harmonic() {
     let gc = complex_gradient(&m, &polar);
     let lc = connection_laplacian(&m, &polar);
     let a = [0.7, -1.3];
-    let f: Vec<Complex64> = m.vertices().iter().map(|p| Complex64::new(a[0] * p[0] + a[1] * p[1], 0.0)).collect();
+    let f: Vec<Complex64> = m
+        .vertices()
+        .iter()
+        .map(|p| Complex64::new(a[0] * p[0] + a[1] * p[1], 0.0))
+        .collect();
     let mut g = alloc::vec![Complex64::new(0.0, 0.0); n];
     gc.mul_vec(&f, &mut g).unwrap();
     // Global angle of each vertex's reference edge, and the parallel field e^{-i·ref}.
@@ -279,7 +300,10 @@ fn flat_grid_gradient_is_exact_and_parallel_fields_are_harmonic() {
         }
         // g in global coordinates = e^{i·ref} g must be (a0, a1).
         let gg = g[i] * Complex64::from_polar(1.0, r);
-        assert!((gg - Complex64::new(a[0], a[1])).norm() < 1e-12, "vertex {i}: {gg}");
+        assert!(
+            (gg - Complex64::new(a[0], a[1])).norm() < 1e-12,
+            "vertex {i}: {gg}"
+        );
     }
     let mut lu = alloc::vec![Complex64::new(0.0, 0.0); n];
     lc.mul_vec(&u, &mut lu).unwrap();
@@ -315,8 +339,14 @@ fn awkward_topologies_give_finite_hermitian_operators() {
     // Two triangles sharing an edge with a third "fin" triangle (non-manifold edge), plus a
     // separate component.
     let v = alloc::vec![
-        [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.2], [0.3, 0.3, 1.0],
-        [5.0, 5.0, 5.0], [6.0, 5.0, 5.0], [5.0, 6.0, 5.0],
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.2],
+        [0.3, 0.3, 1.0],
+        [5.0, 5.0, 5.0],
+        [6.0, 5.0, 5.0],
+        [5.0, 6.0, 5.0],
     ];
     let f = alloc::vec![[0, 1, 2], [1, 0, 3], [0, 1, 4], [5, 6, 7]];
     let m = TriMesh::new(v, f).unwrap();
@@ -325,7 +355,9 @@ fn awkward_topologies_give_finite_hermitian_operators() {
     assert!(ops.connection_laplacian.hermitian_defect() < 1e-15);
     assert!(ops.grad_complex.all_finite() && ops.grad_x.all_finite());
     let p = polar_coordinates(&m, None);
-    assert!(p.fans[0] >= 2, "the non-manifold edge splits the fans at vertex 0");
+    assert!(
+        p.fans[0] >= 2,
+        "the non-manifold edge splits the fans at vertex 0"
+    );
     assert!(p.boundary[5]);
 }
-

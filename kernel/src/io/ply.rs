@@ -304,7 +304,7 @@ pub fn read_ply(bytes: &[u8], limits: &ReadLimits) -> Result<ReadMesh> {
                             for _ in 0..n {
                                 let v = reader.value(*t)?;
                                 if wanted {
-                                    if v.fract() != 0.0 {
+                                    if libm::trunc(v) != v {
                                         return Err(reader.err(ParseErrorKind::BadNumber));
                                     }
                                     idx.push(v as i64);
@@ -393,7 +393,7 @@ impl Reader<'_> {
 
     fn count(&mut self, t: Ty) -> Result<usize> {
         let v = self.value(t)?;
-        if !(v >= 0.0 && v.fract() == 0.0 && v < 1e9) {
+        if !(v >= 0.0 && libm::trunc(v) == v && v < 1e9) {
             return Err(self.err(ParseErrorKind::Invalid("bad list length")));
         }
         Ok(v as usize)

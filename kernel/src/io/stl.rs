@@ -77,7 +77,7 @@ pub fn read_stl(bytes: &[u8], limits: &ReadLimits) -> Result<ReadMesh> {
                 corners.push(p);
             }
         }
-        if corners.len() % 3 != 0 {
+        if !corners.len().is_multiple_of(3) {
             return Err(err(
                 F,
                 0,

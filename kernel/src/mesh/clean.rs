@@ -56,7 +56,7 @@ pub(crate) fn is_degenerate(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> bool {
         .map(|e| e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
         .fold(0.0f64, f64::max);
     let cr = norm(cross(a, sub(r, p)));
-    !(cr > 4.0 * f64::EPSILON * l2)
+    cr.is_nan() || cr <= 4.0 * f64::EPSILON * l2
 }
 
 /// Runs the clean-up pass. Fails with [`Error::EmptyMesh`] when no face survives.

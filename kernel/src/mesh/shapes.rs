@@ -92,8 +92,8 @@ pub fn demo_blob(level: u32) -> TriMesh {
         let mut r = 1.0;
         for (c, width, height) in &bumps {
             let n = libm::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-            let d2 =
-                (p[0] - c[0] / n).powi(2) + (p[1] - c[1] / n).powi(2) + (p[2] - c[2] / n).powi(2);
+            let d = [p[0] - c[0] / n, p[1] - c[1] / n, p[2] - c[2] / n];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             r += height * libm::exp(-d2 / (width * width));
         }
         *p = [p[0] * r, 0.6 * p[1] * r, 0.4 * p[2] * r];
