@@ -115,6 +115,31 @@ pub enum Error {
     },
     /// A memory allocation failed or would exceed the caller's bound.
     OutOfMemory,
+    /// A factorisation met a zero (or non-finite) pivot: the matrix is singular or not
+    /// definite at that step.
+    SingularPivot {
+        /// The pivot (0-based, in the factorisation's elimination order).
+        pivot: usize,
+    },
+    /// A factorisation that must be positive definite met a non-positive pivot.
+    NotPositiveDefinite {
+        /// The pivot (0-based, in elimination order).
+        pivot: usize,
+    },
+    /// An iterative solver stopped at its iteration cap before converging.
+    NoConvergence {
+        /// How many results were asked for.
+        wanted: usize,
+        /// How many had converged.
+        converged: usize,
+        /// Iterations (restarts) spent.
+        iterations: usize,
+    },
+    /// A parameter is outside its valid range (the string says which and why).
+    InvalidParameter {
+        /// What is wrong.
+        what: &'static str,
+    },
     /// A value that must be finite is not (the string names the quantity).
     NonFiniteResult {
         /// The quantity that came out non-finite.
@@ -192,6 +217,22 @@ impl fmt::Display for Error {
             ),
             Error::OutOfMemory => f.write_str("out of memory"),
             Error::NonFiniteResult { what } => write!(f, "{what} came out NaN or infinite"),
+            Error::SingularPivot { pivot } => {
+                write!(f, "factorisation failed: zero or non-finite pivot at step {pivot}")
+            }
+            Error::NotPositiveDefinite { pivot } => write!(
+                f,
+                "factorisation failed: the matrix is not positive definite (pivot {pivot})"
+            ),
+            Error::NoConvergence {
+                wanted,
+                converged,
+                iterations,
+            } => write!(
+                f,
+                "no convergence: {converged} of {wanted} wanted results after {iterations} iterations"
+            ),
+            Error::InvalidParameter { what } => write!(f, "invalid parameter: {what}"),
         }
     }
 }
