@@ -38,6 +38,29 @@ enum Command {
         /// Keep the input coordinates (skip centring and scaling to unit area).
         #[arg(long)]
         no_normalize: bool,
+        /// Also compute this many Laplacian eigenpairs (`evals`, `evecs`).
+        #[arg(long, default_value_t = 0)]
+        k: usize,
+        /// Also compute this many connection-Laplacian eigenpairs (`cevals`, `cevecs`).
+        #[arg(long, default_value_t = 0)]
+        kq: usize,
+    },
+    /// Compute the operators and the spectra (a shape's whole precomputation) into a .npz.
+    Spectrum {
+        /// Mesh file (.off, .obj, .ply, .stl).
+        mesh: PathBuf,
+        /// Output .npz file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of Laplacian eigenpairs.
+        #[arg(long, default_value_t = 128)]
+        k: usize,
+        /// Number of connection-Laplacian eigenpairs (0 to skip).
+        #[arg(long, default_value_t = 20)]
+        kq: usize,
+        /// Keep the input coordinates (skip centring and scaling to unit area).
+        #[arg(long)]
+        no_normalize: bool,
     },
     /// Write the project's generated demo mesh (an asymmetric bumpy ellipsoid).
     DemoMesh {
@@ -58,7 +81,16 @@ fn main() -> ExitCode {
             mesh,
             out,
             no_normalize,
-        } => cmd::operators(&mesh, &out, !no_normalize),
+            k,
+            kq,
+        } => cmd::operators(&mesh, &out, !no_normalize, k, kq),
+        Command::Spectrum {
+            mesh,
+            out,
+            k,
+            kq,
+            no_normalize,
+        } => cmd::operators(&mesh, &out, !no_normalize, k, kq),
         Command::DemoMesh { out, level } => cmd::demo_mesh(&out, level),
     };
     match result {

@@ -9,7 +9,10 @@
 //!
 //! Layout (one concept per module):
 //! - [`scalar`]: the [`Scalar`](scalar::Scalar) trait shared by real and complex code;
-//! - [`sparse`]: compressed-row sparse matrices and their products;
+//! - [`sparse`]: compressed-row sparse matrices, nested-dissection ordering and the
+//!   sparse LDLᴴ factorisation;
+//! - [`dense`]: small dense kernels in caller memory (symmetric eigen-decomposition);
+//! - [`eigen`]: the shift-invert block Lanczos eigensolver and the per-shape spectra;
 //! - [`mesh`]: the triangle mesh, its topology report, clean-up and normalisation;
 //! - [`io`]: readers (OFF, OBJ, PLY, STL) and writers (OFF, OBJ, PLY) over `&[u8]`, and
 //!   NumPy `.npy`/`.npz` containers;
@@ -24,6 +27,8 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod dense;
+pub mod eigen;
 pub mod error;
 pub mod geometry;
 pub mod io;

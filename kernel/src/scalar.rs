@@ -31,8 +31,12 @@ pub trait Scalar:
     const ZERO: Self;
     /// The multiplicative identity.
     const ONE: Self;
+    /// Whether the type is complex (imaginary parts are meaningful).
+    const COMPLEX: bool;
     /// Embeds a real number.
     fn from_real(r: Self::Real) -> Self;
+    /// Builds `re + i·im` (the imaginary part is dropped for real types).
+    fn from_parts(re: Self::Real, im: Self::Real) -> Self;
     /// The real part.
     fn re(self) -> Self::Real;
     /// The imaginary part (zero for reals).
@@ -67,9 +71,14 @@ macro_rules! impl_real {
             type Real = $t;
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
+            const COMPLEX: bool = false;
             #[inline]
             fn from_real(r: Self) -> Self {
                 r
+            }
+            #[inline]
+            fn from_parts(re: Self, _im: Self) -> Self {
+                re
             }
             #[inline]
             fn re(self) -> Self {
@@ -128,9 +137,14 @@ impl Scalar for Complex64 {
     type Real = f64;
     const ZERO: Self = Complex64::new(0.0, 0.0);
     const ONE: Self = Complex64::new(1.0, 0.0);
+    const COMPLEX: bool = true;
     #[inline]
     fn from_real(r: f64) -> Self {
         Complex64::new(r, 0.0)
+    }
+    #[inline]
+    fn from_parts(re: f64, im: f64) -> Self {
+        Complex64::new(re, im)
     }
     #[inline]
     fn re(self) -> f64 {

@@ -1,7 +1,9 @@
-//! `duofm operators MESH --out FILE.npz [--no-normalize]`.
+//! `duofm operators MESH --out FILE.npz [--no-normalize] [--k K] [--kq KQ]` and
+//! `duofm spectrum` (the same with `--k 128 --kq 20` by default).
 
 use crate::load::load;
 use crate::npz_out::{csr, dense};
+use duofm_kernel::eigen::{generalized_smallest, SpectrumParams};
 use duofm_kernel::geometry::ShapeOperators;
 use duofm_kernel::io::npy::NpyData;
 use duofm_kernel::io::npz::NpzWriter;
@@ -10,7 +12,13 @@ use std::time::Instant;
 
 /// Computes the operators and writes the `.npz` (array names are a contract; see the
 /// README).
-pub fn operators(path: &Path, out: &Path, normalize: bool) -> Result<(), String> {
+pub fn operators(
+    path: &Path,
+    out: &Path,
+    normalize: bool,
+    k: usize,
+    kq: usize,
+) -> Result<(), String> {
     let t0 = Instant::now();
     let l = load(path, normalize)?;
     let ops = ShapeOperators::compute(&l.mesh).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -62,6 +70,59 @@ pub fn operators(path: &Path, out: &Path, normalize: bool) -> Result<(), String>
     csr(&mut w, "gradY", &ops.grad_y)?;
     csr(&mut w, "Lconn", &ops.connection_laplacian)?;
     csr(&mut w, "gradC", &ops.grad_complex)?;
+    let name = path.display();
+    let slow = n > 20_000;
+    if k > 0 {
+        if slow {
+            eprintln!("duofm: {k} Laplacian eigenpairs of a {n}-vertex mesh...");
+        }
+        let t = Instant::now();
+        let p = SpectrumParams::diffusionnet(k.min(n));
+        let e = generalized_smallest(&ops.laplacian, &ops.mass, &p)
+            .map_err(|e| format!("{name}: Laplacian spectrum: {e}"))?;
+        dense(
+            &mut w,
+            "evals",
+            vec![e.values.len()],
+            NpyData::F64(e.values.clone()),
+        )?;
+        dense(
+            &mut w,
+            "evecs",
+            vec![n, e.values.len()],
+            NpyData::F64(e.vectors),
+        )?;
+        if slow || t.elapsed().as_secs_f64() > 1.0 {
+            eprintln!(
+                "duofm: Laplacian spectrum in {:.2} s",
+                t.elapsed().as_secs_f64()
+            );
+        }
+    }
+    if kq > 0 {
+        let t = Instant::now();
+        let p = SpectrumParams::connection(kq.min(n));
+        let e = generalized_smallest(&ops.connection_laplacian, &ops.mass_voronoi, &p)
+            .map_err(|e| format!("{name}: connection Laplacian spectrum: {e}"))?;
+        dense(
+            &mut w,
+            "cevals",
+            vec![e.values.len()],
+            NpyData::F64(e.values.clone()),
+        )?;
+        dense(
+            &mut w,
+            "cevecs",
+            vec![n, e.values.len()],
+            NpyData::C128(e.vectors),
+        )?;
+        if slow || t.elapsed().as_secs_f64() > 1.0 {
+            eprintln!(
+                "duofm: connection spectrum in {:.2} s",
+                t.elapsed().as_secs_f64()
+            );
+        }
+    }
     std::fs::write(out, w.finish()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     eprintln!(
         "duofm: {} vertices, {} faces -> {} ({:.2} s)",

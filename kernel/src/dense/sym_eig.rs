@@ -1,0 +1,301 @@
+//! Real symmetric eigen-decomposition `A = V diag(d) Vᵀ`, in place.
+//!
+//! `a` (row-major `n × n`, symmetric) is overwritten by the orthonormal eigenvectors
+//! (column `j` of the row-major array is the eigenvector of `d[j]`); `d` receives the
+//! eigenvalues in ascending order. Householder reduction to tridiagonal form with the
+//! transformations accumulated, then the implicit QL algorithm with Wilkinson shifts
+//! (Bowdler, Martin, Reinsch & Wilkinson; EISPACK `tred2`/`tql2`). `O(n³)`, no allocation:
+//! the only scratch is `e` (`n` reals).
+
+use crate::error::{Error, Result};
+
+/// Scratch reals needed by [`sym_eig`] for an `n × n` matrix (the off-diagonal `e`).
+pub fn sym_eig_req(n: usize) -> usize {
+    n
+}
+
+/// Eigen-decomposition of a symmetric matrix (see the module docs).
+pub fn sym_eig(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
+    if a.len() < n * n || d.len() < n || e.len() < n {
+        return Err(Error::ShapeMismatch {
+            what: "sym_eig buffers",
+            expected: n * n,
+            got: a.len(),
+        });
+    }
+    if n == 0 {
+        return Ok(());
+    }
+    if a[..n * n].iter().any(|x| !x.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "matrix given to sym_eig",
+        });
+    }
+    tred2(a, n, d, e);
+    tql2(a, n, d, e)?;
+    Ok(())
+}
+
+#[inline]
+fn at(i: usize, j: usize, n: usize) -> usize {
+    i * n + j
+}
+
+fn tred2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) {
+    for j in 0..n {
+        d[j] = v[at(n - 1, j, n)];
+    }
+    for i in (1..n).rev() {
+        let mut scale = 0.0;
+        let mut h = 0.0;
+        for k in 0..i {
+            scale += libm::fabs(d[k]);
+        }
+        if scale == 0.0 {
+            e[i] = d[i - 1];
+            for j in 0..i {
+                d[j] = v[at(i - 1, j, n)];
+                v[at(i, j, n)] = 0.0;
+                v[at(j, i, n)] = 0.0;
+            }
+        } else {
+            for k in 0..i {
+                d[k] /= scale;
+                h += d[k] * d[k];
+            }
+            let mut f = d[i - 1];
+            let mut g = libm::sqrt(h);
+            if f > 0.0 {
+                g = -g;
+            }
+            e[i] = scale * g;
+            h -= f * g;
+            d[i - 1] = f - g;
+            for j in 0..i {
+                e[j] = 0.0;
+            }
+            for j in 0..i {
+                f = d[j];
+                v[at(j, i, n)] = f;
+                g = e[j] + v[at(j, j, n)] * f;
+                for k in j + 1..i {
+                    g += v[at(k, j, n)] * d[k];
+                    e[k] += v[at(k, j, n)] * f;
+                }
+                e[j] = g;
+            }
+            f = 0.0;
+            for j in 0..i {
+                e[j] /= h;
+                f += e[j] * d[j];
+            }
+            let hh = f / (h + h);
+            for j in 0..i {
+                e[j] -= hh * d[j];
+            }
+            for j in 0..i {
+                f = d[j];
+                g = e[j];
+                for k in j..i {
+                    v[at(k, j, n)] -= f * e[k] + g * d[k];
+                }
+                d[j] = v[at(i - 1, j, n)];
+                v[at(i, j, n)] = 0.0;
+            }
+        }
+        d[i] = h;
+    }
+    for i in 0..n - 1 {
+        v[at(n - 1, i, n)] = v[at(i, i, n)];
+        v[at(i, i, n)] = 1.0;
+        let h = d[i + 1];
+        if h != 0.0 {
+            for k in 0..=i {
+                d[k] = v[at(k, i + 1, n)] / h;
+            }
+            for j in 0..=i {
+                let mut g = 0.0;
+                for k in 0..=i {
+                    g += v[at(k, i + 1, n)] * v[at(k, j, n)];
+                }
+                for k in 0..=i {
+                    v[at(k, j, n)] -= g * d[k];
+                }
+            }
+        }
+        for k in 0..=i {
+            v[at(k, i + 1, n)] = 0.0;
+        }
+    }
+    for j in 0..n {
+        d[j] = v[at(n - 1, j, n)];
+        v[at(n - 1, j, n)] = 0.0;
+    }
+    v[at(n - 1, n - 1, n)] = 1.0;
+    e[0] = 0.0;
+}
+
+fn tql2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
+    for i in 1..n {
+        e[i - 1] = e[i];
+    }
+    e[n - 1] = 0.0;
+    let mut f = 0.0;
+    let mut tst1 = 0.0f64;
+    let eps = f64::EPSILON;
+    for l in 0..n {
+        tst1 = tst1.max(libm::fabs(d[l]) + libm::fabs(e[l]));
+        let mut m = l;
+        while m < n {
+            if libm::fabs(e[m]) <= eps * tst1 {
+                break;
+            }
+            m += 1;
+        }
+        if m >= n {
+            m = n - 1;
+        }
+        if m > l {
+            let mut iter = 0;
+            loop {
+                iter += 1;
+                if iter > 60 {
+                    return Err(Error::NoConvergence {
+                        wanted: n,
+                        converged: l,
+                        iterations: iter,
+                    });
+                }
+                let g = d[l];
+                let mut p = (d[l + 1] - g) / (2.0 * e[l]);
+                let mut r = libm::hypot(p, 1.0);
+                if p < 0.0 {
+                    r = -r;
+                }
+                d[l] = e[l] / (p + r);
+                d[l + 1] = e[l] * (p + r);
+                let dl1 = d[l + 1];
+                let mut h = g - d[l];
+                for di in d.iter_mut().take(n).skip(l + 2) {
+                    *di -= h;
+                }
+                f += h;
+                p = d[m];
+                let mut c = 1.0;
+                let mut c2 = c;
+                let mut c3 = c;
+                let el1 = e[l + 1];
+                let mut s = 0.0;
+                let mut s2 = 0.0;
+                for i in (l..m).rev() {
+                    c3 = c2;
+                    c2 = c;
+                    s2 = s;
+                    let g = c * e[i];
+                    h = c * p;
+                    r = libm::hypot(p, e[i]);
+                    e[i + 1] = s * r;
+                    s = e[i] / r;
+                    c = p / r;
+                    p = c * d[i] - s * g;
+                    d[i + 1] = h + s * (c * g + s * d[i]);
+                    for k in 0..n {
+                        let row = k * n;
+                        let h2 = v[row + i + 1];
+                        let vi = v[row + i];
+                        v[row + i + 1] = s * vi + c * h2;
+                        v[row + i] = c * vi - s * h2;
+                    }
+                }
+                p = -s * s2 * c3 * el1 * e[l] / dl1;
+                e[l] = s * p;
+                d[l] = c * p;
+                if libm::fabs(e[l]) <= eps * tst1 {
+                    break;
+                }
+            }
+        }
+        d[l] += f;
+        e[l] = 0.0;
+    }
+    // Selection sort into ascending order (n is small; no allocation).
+    for i in 0..n.saturating_sub(1) {
+        let mut k = i;
+        let mut p = d[i];
+        for j in i + 1..n {
+            if d[j] < p {
+                k = j;
+                p = d[j];
+            }
+        }
+        if k != i {
+            d[k] = d[i];
+            d[i] = p;
+            for r in 0..n {
+                v.swap(r * n + i, r * n + k);
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec::Vec;
+
+    #[test]
+    fn matches_nalgebra_and_reconstructs() {
+        let mut s = 12345u64;
+        for n in [1usize, 2, 3, 7, 40, 90] {
+            let mut a = alloc::vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..=i {
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let x = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                    a[i * n + j] = x;
+                    a[j * n + i] = x;
+                }
+            }
+            // A degenerate case: repeat an eigenvalue.
+            let orig = a.clone();
+            let mut v = a.clone();
+            let mut d = alloc::vec![0.0; n];
+            let mut e = alloc::vec![0.0; n];
+            sym_eig(&mut v, n, &mut d, &mut e).unwrap();
+            let na = nalgebra::DMatrix::from_row_slice(n, n, &orig);
+            let mut refd: Vec<f64> = nalgebra::SymmetricEigen::new(na)
+                .eigenvalues
+                .iter()
+                .copied()
+                .collect();
+            refd.sort_by(|x, y| x.partial_cmp(y).unwrap());
+            for i in 0..n {
+                assert!((d[i] - refd[i]).abs() < 1e-12, "n={n} i={i}");
+            }
+            // A v_j = d_j v_j and VᵀV = I.
+            for j in 0..n {
+                for i in 0..n {
+                    let av: f64 = (0..n).map(|k| orig[i * n + k] * v[k * n + j]).sum();
+                    assert!((av - d[j] * v[i * n + j]).abs() < 1e-12);
+                }
+                for k in 0..n {
+                    let dot: f64 = (0..n).map(|r| v[r * n + j] * v[r * n + k]).sum();
+                    assert!((dot - if j == k { 1.0 } else { 0.0 }).abs() < 1e-12);
+                }
+            }
+        }
+        // Identity (fully degenerate) and diagonal.
+        let n = 5;
+        let mut v = alloc::vec![0.0; n * n];
+        for i in 0..n {
+            v[i * n + i] = (i % 2) as f64;
+        }
+        let mut d = alloc::vec![0.0; n];
+        let mut e = alloc::vec![0.0; n];
+        sym_eig(&mut v, n, &mut d, &mut e).unwrap();
+        assert_eq!(d, alloc::vec![0.0, 0.0, 0.0, 1.0, 1.0]);
+    }
+}

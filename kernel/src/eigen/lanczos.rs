@@ -1,0 +1,514 @@
+//! Thick-restart block Lanczos with full reorthogonalisation (Wu & Simon 2000, "Thick-
+//! restart Lanczos method for large symmetric eigenvalue problems"; block form as in
+//! Golub & Underwood).
+//!
+//! For an operator `OP` self-adjoint in the `M`-inner product, the method builds an
+//! `M`-orthonormal basis `V = [V_0 … V_{m/b−1}]` of blocks of `b` vectors with
+//! `OP V = V T + V_res R E_lastᵀ`, where `T = Vᴴ M OP V` is the `m × m` Rayleigh quotient.
+//! Every new block is orthogonalised against the whole basis twice (classical Gram–Schmidt,
+//! "twice is enough"), and `T`'s columns are the coefficients found, so `T` is exactly the
+//! projected matrix whatever its structure. At a restart the `l` Ritz vectors of largest
+//! Ritz value are kept (`V ← V S_l`, `T ← diag(θ_l)`) and the residual block continues the
+//! basis. A Ritz pair `(θ_i, V s_i)` has residual norm `‖R s_i^{last}‖`; it is converged
+//! when that is at most `tol·|θ_i|`.
+//!
+//! All memory is caller-provided: [`lanczos_req`] says how much, and
+//! [`lanczos_largest`] never allocates. `T` stays real: for real scalars it is symmetric,
+//! and for complex scalars with `b = 1` the Lanczos coefficients are real (complex blocks
+//! are refused).
+
+use crate::dense::sym_eig;
+use crate::error::{Error, Result};
+use crate::scalar::Scalar;
+
+/// A linear operator on `n`-vectors, applied to column-major blocks.
+pub trait LinOp<T: Scalar> {
+    /// Dimension.
+    fn n(&self) -> usize;
+    /// Scratch scalars needed by [`LinOp::apply`] for `b` vectors.
+    fn work_len(&self, b: usize) -> usize;
+    /// `y ← OP x` for `b` vectors stored column-major (`x[c*n + i]`).
+    fn apply(&self, x: &[T], y: &mut [T], b: usize, work: &mut [T]) -> Result<()>;
+}
+
+/// Parameters of [`lanczos_largest`].
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LanczosParams {
+    /// Basis size `m` (0: `max(2k + b, 20)`, like ARPACK's `ncv`), rounded to a multiple of
+    /// the block size and capped at `n`.
+    pub ncv: usize,
+    /// Block size `b` (1 for complex scalars).
+    pub block: usize,
+    /// Relative residual tolerance.
+    pub tol: f64,
+    /// Maximum number of restarts before [`Error::NoConvergence`].
+    pub max_restarts: usize,
+    /// Seed of the random start block.
+    pub seed: u64,
+}
+
+impl Default for LanczosParams {
+    fn default() -> Self {
+        LanczosParams {
+            ncv: 0,
+            block: 1,
+            tol: 1e-13,
+            max_restarts: 200,
+            seed: 0x5eed,
+        }
+    }
+}
+
+/// What a run of [`lanczos_largest`] did.
+#[derive(Copy, Clone, Debug, PartialEq, Default)]
+pub struct LanczosInfo {
+    /// Restarts performed.
+    pub restarts: usize,
+    /// Vectors `OP` was applied to.
+    pub applications: usize,
+    /// Basis size used.
+    pub ncv: usize,
+}
+
+struct Dims {
+    n: usize,
+    m: usize,
+    b: usize,
+}
+
+fn dims<T: Scalar>(n: usize, k: usize, p: &LanczosParams) -> Result<Dims> {
+    let b = if T::COMPLEX { 1 } else { p.block.max(1) };
+    if T::COMPLEX && p.block > 1 {
+        return Err(Error::InvalidParameter {
+            what: "complex Lanczos supports block size 1 only",
+        });
+    }
+    if k == 0 || k > n {
+        return Err(Error::InvalidParameter {
+            what: "number of eigenpairs must be in 1..=n",
+        });
+    }
+    let want = if p.ncv == 0 {
+        (2 * k + b).max(20)
+    } else {
+        p.ncv.max(k + b)
+    };
+    let mut m = want.div_ceil(b) * b;
+    if m > n {
+        m = n;
+    }
+    let b = b.min(m);
+    let m = if m < n { (m / b) * b } else { m };
+    if m < k {
+        return Err(Error::InvalidParameter {
+            what: "Lanczos basis smaller than the number of eigenpairs",
+        });
+    }
+    Ok(Dims { n, m, b })
+}
+
+/// Rows processed together in the blocked kernels.
+const CHUNK: usize = 256;
+
+/// Workspace `(scalars, reals)` needed by [`lanczos_largest`] for dimension `n`, `k`
+/// eigenpairs and an operator needing `op_work(b)` scalars.
+pub fn lanczos_req<T: Scalar>(
+    n: usize,
+    k: usize,
+    p: &LanczosParams,
+    op_work: usize,
+) -> Result<(usize, usize)> {
+    let d = dims::<T>(n, k, p)?;
+    let (m, b) = (d.m, d.b);
+    let scalars = n * (m + b) // V and the residual block
+        + 2 * n * b          // W and M·W
+        + (m + b) * b        // H
+        + CHUNK * m          // rotation scratch
+        + op_work;
+    let reals = 2 * m * m + 4 * m + b * b;
+    Ok((scalars, reals))
+}
+
+fn split<'a, U>(s: &'a mut [U], len: usize) -> (&'a mut [U], &'a mut [U]) {
+    s.split_at_mut(len)
+}
+
+/// Deterministic generator for start vectors and breakdown replacements.
+struct SplitMix(u64);
+impl SplitMix {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
+/// `h[i*b + c] = Σ_r conj(V[i][r]) · mw[c][r]` for `i < p`.
+fn project<T: Scalar<Real = f64>>(v: &[T], n: usize, p: usize, mw: &[T], b: usize, h: &mut [T]) {
+    h[..p * b].fill(T::ZERO);
+    let mut r0 = 0;
+    while r0 < n {
+        let r1 = (r0 + CHUNK).min(n);
+        for i in 0..p {
+            let vi = &v[i * n + r0..i * n + r1];
+            for c in 0..b {
+                let w = &mw[c * n + r0..c * n + r1];
+                let mut acc = [T::ZERO; 4];
+                let mut q = 0;
+                while q + 4 <= vi.len() {
+                    for t in 0..4 {
+                        acc[t] += vi[q + t].conj() * w[q + t];
+                    }
+                    q += 4;
+                }
+                while q < vi.len() {
+                    acc[0] += vi[q].conj() * w[q];
+                    q += 1;
+                }
+                h[i * b + c] += (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            }
+        }
+        r0 = r1;
+    }
+}
+
+/// `w[c] -= Σ_i V[i] h[i*b + c]`.
+fn subtract<T: Scalar<Real = f64>>(v: &[T], n: usize, p: usize, h: &[T], b: usize, w: &mut [T]) {
+    let mut r0 = 0;
+    while r0 < n {
+        let r1 = (r0 + CHUNK).min(n);
+        for c in 0..b {
+            let wc = &mut w[c * n + r0..c * n + r1];
+            for i in 0..p {
+                let coef = h[i * b + c];
+                if coef == T::ZERO {
+                    continue;
+                }
+                let vi = &v[i * n + r0..i * n + r1];
+                for (x, &y) in wc.iter_mut().zip(vi) {
+                    *x -= y * coef;
+                }
+            }
+        }
+        r0 = r1;
+    }
+}
+
+fn m_norm<T: Scalar<Real = f64>>(x: &[T], mass: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for (v, &m) in x.iter().zip(mass) {
+        s += v.abs2() * m;
+    }
+    libm::sqrt(s)
+}
+
+fn times_mass<T: Scalar<Real = f64>>(src: &[T], mass: &[f64], dst: &mut [T], n: usize, b: usize) {
+    for c in 0..b {
+        for i in 0..n {
+            dst[c * n + i] = src[c * n + i].scale(mass[i]);
+        }
+    }
+}
+
+/// Orthogonalises the `b` columns of `w` against the first `p` columns of `v` (twice),
+/// adding the coefficients into `hsum` (`p × b`), then among themselves, normalising
+/// (M-norm). Columns that vanish are replaced by random vectors orthogonal to everything
+/// (their coupling is zero). Returns the upper-triangular `R` (`b × b`, real parts) in `r`.
+#[allow(clippy::too_many_arguments)]
+fn orthonormalize<T: Scalar<Real = f64>>(
+    v: &[T],
+    n: usize,
+    p: usize,
+    w: &mut [T],
+    mw: &mut [T],
+    b: usize,
+    mass: &[f64],
+    h: &mut [T],
+    hsum: Option<&mut [f64]>,
+    r: &mut [f64],
+    rng: &mut SplitMix,
+) -> Result<()> {
+    let mut hs = hsum;
+    for _pass in 0..2 {
+        times_mass(w, mass, mw, n, b);
+        project(v, n, p, mw, b, h);
+        subtract(v, n, p, h, b, w);
+        if let Some(acc) = hs.as_deref_mut() {
+            for q in 0..p * b {
+                acc[q] += h[q].re();
+            }
+        }
+    }
+    r[..b * b].fill(0.0);
+    for c in 0..b {
+        let before = m_norm(&w[c * n..(c + 1) * n], mass);
+        // Against the earlier columns of this block, twice.
+        for _pass in 0..2 {
+            for c2 in 0..c {
+                let mut dot = T::ZERO;
+                for i in 0..n {
+                    dot += w[c2 * n + i].conj() * w[c * n + i].scale(mass[i]);
+                }
+                r[c2 * b + c] += dot.re();
+                let (lo, hi) = w.split_at_mut(c * n);
+                let src = &lo[c2 * n..(c2 + 1) * n];
+                for (x, &y) in hi[..n].iter_mut().zip(src) {
+                    *x -= y * dot;
+                }
+            }
+        }
+        let mut norm = m_norm(&w[c * n..(c + 1) * n], mass);
+        let scale_ref = if before > 0.0 { before } else { 1.0 };
+        let mut tries = 0;
+        while !(norm > 1e-10 * scale_ref) || !norm.is_finite() {
+            // Breakdown: an invariant subspace was found. Continue with a random vector
+            // orthogonal to the basis and to this block (zero coupling).
+            tries += 1;
+            if tries > 8 || p + c >= n {
+                // The whole space is spanned: leave a zero vector.
+                w[c * n..(c + 1) * n].fill(T::ZERO);
+                norm = 0.0;
+                break;
+            }
+            for i in 0..n {
+                w[c * n + i] = T::from_parts(rng.next(), rng.next());
+            }
+            for _pass in 0..2 {
+                let (lo, hi) = w.split_at_mut(c * n);
+                let wc = &mut hi[..n];
+                for i in 0..n {
+                    mw[i] = wc[i].scale(mass[i]);
+                }
+                project(v, n, p, &mw[..n], 1, h);
+                subtract(v, n, p, h, 1, wc);
+                for c2 in 0..c {
+                    let mut dot = T::ZERO;
+                    for i in 0..n {
+                        dot += lo[c2 * n + i].conj() * wc[i].scale(mass[i]);
+                    }
+                    for i in 0..n {
+                        wc[i] -= lo[c2 * n + i] * dot;
+                    }
+                }
+            }
+            norm = m_norm(&w[c * n..(c + 1) * n], mass);
+            r[c * b + c] = 0.0;
+            if norm > 1e-10 {
+                let inv = 1.0 / norm;
+                for x in &mut w[c * n..(c + 1) * n] {
+                    *x = x.scale(inv);
+                }
+                norm = -1.0; // marks "replaced"
+                break;
+            }
+        }
+        if norm > 0.0 {
+            r[c * b + c] = norm;
+            let inv = 1.0 / norm;
+            for x in &mut w[c * n..(c + 1) * n] {
+                *x = x.scale(inv);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The `k` largest eigenvalues `θ` (descending, into `theta`) and `M`-orthonormal
+/// eigenvectors (column-major `n × k`, into `vecs`) of `op`, self-adjoint in the
+/// `M`-inner product with diagonal `mass`. `work`/`rwork` must hold at least what
+/// [`lanczos_req`] returns. Never allocates.
+#[allow(clippy::too_many_arguments)]
+pub fn lanczos_largest<T: Scalar<Real = f64>>(
+    op: &dyn LinOp<T>,
+    mass: &[f64],
+    k: usize,
+    params: &LanczosParams,
+    theta: &mut [f64],
+    vecs: &mut [T],
+    work: &mut [T],
+    rwork: &mut [f64],
+) -> Result<LanczosInfo> {
+    let n = op.n();
+    let Dims { n, m, b } = dims::<T>(n, k, params)?;
+    let op_work = op.work_len(b);
+    let (ns, nr) = lanczos_req::<T>(n, k, params, op_work)?;
+    if work.len() < ns || rwork.len() < nr {
+        return Err(Error::ShapeMismatch {
+            what: "Lanczos workspace",
+            expected: ns,
+            got: work.len(),
+        });
+    }
+    if mass.len() != n || theta.len() < k || vecs.len() < n * k {
+        return Err(Error::ShapeMismatch {
+            what: "Lanczos mass / outputs",
+            expected: n,
+            got: mass.len(),
+        });
+    }
+    if !mass.iter().all(|&x| x > 0.0 && x.is_finite()) {
+        return Err(Error::InvalidParameter {
+            what: "mass must be positive and finite",
+        });
+    }
+    let (v, rest) = split(work, n * (m + b));
+    let (w, rest) = split(rest, n * b);
+    let (mw, rest) = split(rest, n * b);
+    let (h, rest) = split(rest, (m + b) * b);
+    let (rot, rest) = split(rest, CHUNK * m);
+    let (opw, _) = split(rest, op_work);
+    let (t, rr) = split(rwork, m * m);
+    let (s, rr) = split(rr, m * m);
+    let (d, rr) = split(rr, m);
+    let (e, rr) = split(rr, m);
+    let (res, rr) = split(rr, m);
+    let (order, rr) = split(rr, m);
+    let (r, _) = split(rr, b * b);
+
+    let mut rng = SplitMix(params.seed);
+    let mut info = LanczosInfo {
+        ncv: m,
+        ..LanczosInfo::default()
+    };
+    // Start block.
+    for x in v[..n * b].iter_mut() {
+        *x = T::from_parts(rng.next(), rng.next());
+    }
+    {
+        let (v0, _) = v.split_at_mut(n * b);
+        w[..n * b].copy_from_slice(v0);
+        orthonormalize(&[], n, 0, w, mw, b, mass, h, None, r, &mut rng)?;
+        v0.copy_from_slice(&w[..n * b]);
+    }
+    t.fill(0.0);
+    let mut j = 0usize; // columns whose image is in T
+    let mut restarts = 0usize;
+    loop {
+        // Expand the basis to m columns.
+        while j < m {
+            let bb = b.min(m - j);
+            let (basis, tail) = v.split_at_mut((j + bb) * n);
+            op.apply(&basis[j * n..(j + bb) * n], &mut w[..n * bb], bb, opw)?;
+            info.applications += bb;
+            let p = j + bb;
+            // Coefficients accumulate into a p × bb scratch held in `s`.
+            let hs = &mut s[..p * bb];
+            hs.fill(0.0);
+            orthonormalize(
+                basis,
+                n,
+                p,
+                &mut w[..n * bb],
+                &mut mw[..n * bb],
+                bb,
+                mass,
+                h,
+                Some(hs),
+                r,
+                &mut rng,
+            )?;
+            for i in 0..p {
+                for c in 0..bb {
+                    let x = s[i * bb + c];
+                    t[i * m + j + c] = x;
+                    t[(j + c) * m + i] = x;
+                }
+            }
+            // Next block (or the residual block when the basis is full).
+            tail[..n * bb].copy_from_slice(&w[..n * bb]);
+            j += bb;
+        }
+        // Rayleigh–Ritz.
+        s.copy_from_slice(t);
+        for i in 0..m {
+            for c in 0..i {
+                let a = 0.5 * (s[i * m + c] + s[c * m + i]);
+                s[i * m + c] = a;
+                s[c * m + i] = a;
+            }
+        }
+        sym_eig(s, m, d, e)?;
+        // Descending order of Ritz values: index q ↦ column m-1-q.
+        let mut nconv = 0;
+        for q in 0..m {
+            let col = m - 1 - q;
+            let mut acc = 0.0;
+            for row in 0..b {
+                let mut x = 0.0;
+                for c in row..b {
+                    x += r[row * b + c] * s[(m - b + c) * m + col];
+                }
+                acc += x * x;
+            }
+            res[q] = libm::sqrt(acc);
+            order[q] = col as f64;
+            if q < k && res[q] <= params.tol * libm::fabs(d[col]) {
+                nconv += 1;
+            }
+        }
+        if nconv >= k || m == n {
+            for q in 0..k {
+                let col = m - 1 - q;
+                theta[q] = d[col];
+                let out = &mut vecs[q * n..(q + 1) * n];
+                out.fill(T::ZERO);
+                for i in 0..m {
+                    let c = T::from_real(s[i * m + col]);
+                    let vi = &v[i * n..(i + 1) * n];
+                    for (o, &x) in out.iter_mut().zip(vi) {
+                        *o += x * c;
+                    }
+                }
+            }
+            info.restarts = restarts;
+            return Ok(info);
+        }
+        restarts += 1;
+        if restarts > params.max_restarts {
+            return Err(Error::NoConvergence {
+                wanted: k,
+                converged: nconv,
+                iterations: restarts,
+            });
+        }
+        // Thick restart: keep the l largest Ritz vectors.
+        let l = ((k + m) / 2).max(k + nconv.min(m)).min(m - b);
+        // Keep m − l a multiple of b so that every block stays full.
+        let mut l = m - (m - l).div_ceil(b) * b;
+        if l < 1 {
+            l = if m % b == 0 { b } else { m % b };
+        }
+        // V[:, 0..l] ← V[:, 0..m] · S[:, m-1 .. m-l] (row chunks, in place).
+        let mut r0 = 0;
+        while r0 < n {
+            let r1 = (r0 + CHUNK).min(n);
+            let rows = r1 - r0;
+            for q in 0..l {
+                let col = m - 1 - q;
+                let dst = &mut rot[q * rows..(q + 1) * rows];
+                dst.fill(T::ZERO);
+                for i in 0..m {
+                    let c = T::from_real(s[i * m + col]);
+                    let vi = &v[i * n + r0..i * n + r1];
+                    for (o, &x) in dst.iter_mut().zip(vi) {
+                        *o += x * c;
+                    }
+                }
+            }
+            for q in 0..l {
+                v[q * n + r0..q * n + r1].copy_from_slice(&rot[q * rows..(q + 1) * rows]);
+            }
+            r0 = r1;
+        }
+        // The residual block continues the basis.
+        v.copy_within(m * n..(m + b) * n, l * n);
+        t.fill(0.0);
+        for q in 0..l {
+            t[q * m + q] = d[m - 1 - q];
+        }
+        j = l;
+    }
+}
