@@ -45,6 +45,8 @@ pub struct LanczosParams {
     pub max_restarts: usize,
     /// Seed of the random start block.
     pub seed: u64,
+    /// Largest number of deflation vectors that will be passed (sizes the workspace).
+    pub max_deflate: usize,
 }
 
 impl Default for LanczosParams {
@@ -55,6 +57,7 @@ impl Default for LanczosParams {
             tol: 1e-13,
             max_restarts: 200,
             seed: 0x5eed,
+            max_deflate: 0,
         }
     }
 }
@@ -122,14 +125,14 @@ pub fn lanczos_req<T: Scalar>(
     let (m, b) = (d.m, d.b);
     let scalars = n * (m + b) // V and the residual block
         + 2 * n * b          // W and M·W
-        + (m + b) * b        // H
+        + (m + b).max(p.max_deflate) * b // H
         + CHUNK * m          // rotation scratch
         + op_work;
     let reals = 2 * m * m + 4 * m + b * b;
     Ok((scalars, reals))
 }
 
-fn split<'a, U>(s: &'a mut [U], len: usize) -> (&'a mut [U], &'a mut [U]) {
+fn split<U>(s: &mut [U], len: usize) -> (&mut [U], &mut [U]) {
     s.split_at_mut(len)
 }
 
@@ -230,9 +233,16 @@ fn orthonormalize<T: Scalar<Real = f64>>(
     hsum: Option<&mut [f64]>,
     r: &mut [f64],
     rng: &mut SplitMix,
+    defl: &[T],
 ) -> Result<()> {
     let mut hs = hsum;
+    let nd = defl.len() / n.max(1);
     for _pass in 0..2 {
+        if nd > 0 {
+            times_mass(w, mass, mw, n, b);
+            project(defl, n, nd, mw, b, h);
+            subtract(defl, n, nd, h, b, w);
+        }
         times_mass(w, mass, mw, n, b);
         project(v, n, p, mw, b, h);
         subtract(v, n, p, h, b, w);
@@ -263,7 +273,7 @@ fn orthonormalize<T: Scalar<Real = f64>>(
         let mut norm = m_norm(&w[c * n..(c + 1) * n], mass);
         let scale_ref = if before > 0.0 { before } else { 1.0 };
         let mut tries = 0;
-        while !(norm > 1e-10 * scale_ref) || !norm.is_finite() {
+        while norm.is_nan() || norm <= 1e-10 * scale_ref || !norm.is_finite() {
             // Breakdown: an invariant subspace was found. Continue with a random vector
             // orthogonal to the basis and to this block (zero coupling).
             tries += 1;
@@ -284,6 +294,13 @@ fn orthonormalize<T: Scalar<Real = f64>>(
                 }
                 project(v, n, p, &mw[..n], 1, h);
                 subtract(v, n, p, h, 1, wc);
+                if nd > 0 {
+                    for i in 0..n {
+                        mw[i] = wc[i].scale(mass[i]);
+                    }
+                    project(defl, n, nd, &mw[..n], 1, h);
+                    subtract(defl, n, nd, h, 1, wc);
+                }
                 for c2 in 0..c {
                     let mut dot = T::ZERO;
                     for i in 0..n {
@@ -320,6 +337,9 @@ fn orthonormalize<T: Scalar<Real = f64>>(
 /// eigenvectors (column-major `n × k`, into `vecs`) of `op`, self-adjoint in the
 /// `M`-inner product with diagonal `mass`. `work`/`rwork` must hold at least what
 /// [`lanczos_req`] returns. Never allocates.
+///
+/// `deflate` (column-major, `M`-orthonormal, possibly empty) holds vectors the basis is
+/// kept orthogonal to: known eigenvectors whose eigenvalues must not be found again.
 #[allow(clippy::too_many_arguments)]
 pub fn lanczos_largest<T: Scalar<Real = f64>>(
     op: &dyn LinOp<T>,
@@ -330,6 +350,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     vecs: &mut [T],
     work: &mut [T],
     rwork: &mut [f64],
+    deflate: &[T],
 ) -> Result<LanczosInfo> {
     let n = op.n();
     let Dims { n, m, b } = dims::<T>(n, k, params)?;
@@ -357,7 +378,12 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     let (v, rest) = split(work, n * (m + b));
     let (w, rest) = split(rest, n * b);
     let (mw, rest) = split(rest, n * b);
-    let (h, rest) = split(rest, (m + b) * b);
+    let (h, rest) = split(rest, (m + b).max(params.max_deflate) * b);
+    if deflate.len() > params.max_deflate * n {
+        return Err(Error::InvalidParameter {
+            what: "more deflation vectors than LanczosParams::max_deflate",
+        });
+    }
     let (rot, rest) = split(rest, CHUNK * m);
     let (opw, _) = split(rest, op_work);
     let (t, rr) = split(rwork, m * m);
@@ -380,7 +406,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     {
         let (v0, _) = v.split_at_mut(n * b);
         w[..n * b].copy_from_slice(v0);
-        orthonormalize(&[], n, 0, w, mw, b, mass, h, None, r, &mut rng)?;
+        orthonormalize(&[], n, 0, w, mw, b, mass, h, None, r, &mut rng, deflate)?;
         v0.copy_from_slice(&w[..n * b]);
     }
     t.fill(0.0);
@@ -409,6 +435,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
                 Some(hs),
                 r,
                 &mut rng,
+                deflate,
             )?;
             for i in 0..p {
                 for c in 0..bb {

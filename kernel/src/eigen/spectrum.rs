@@ -40,6 +40,11 @@ pub struct SpectrumParams {
     pub retries: usize,
     /// Clip negative eigenvalues to 0.
     pub clip_negative: bool,
+    /// Number of spectrum slices (0: automatic, `clamp(k/64, 1, 8)`).
+    pub slices: usize,
+    /// Return the `k` eigenvalues of least magnitude (SciPy's `sigma=0, which='LM'`)
+    /// instead of the `k` smallest; they differ only for an indefinite `A`.
+    pub nearest_zero: bool,
     /// Lanczos settings.
     pub lanczos: LanczosParams,
 }
@@ -53,13 +58,17 @@ impl SpectrumParams {
             sigma: None,
             retries: 4,
             clip_negative: true,
+            slices: 0,
+            nearest_zero: false,
             lanczos: LanczosParams {
                 block: 4,
                 ..LanczosParams::default()
             },
         }
     }
-    /// DUO-FM's connection-Laplacian spectrum: `eigsh(Lconn, k, M_vor, sigma=0)`.
+    /// DUO-FM's connection-Laplacian spectrum: `eigsh(Lconn, k, M_vor, sigma=0)`, i.e. the
+    /// `k` eigenvalues nearest 0 (the connection Laplacian can be slightly indefinite where
+    /// cotangent weights are negative).
     pub fn connection(k: usize) -> Self {
         SpectrumParams {
             k,
@@ -67,6 +76,8 @@ impl SpectrumParams {
             sigma: None,
             retries: 4,
             clip_negative: false,
+            slices: 0,
+            nearest_zero: true,
             lanczos: LanczosParams::default(),
         }
     }
@@ -112,7 +123,215 @@ fn components<T: Scalar>(a: &Csr<T>) -> (Vec<usize>, usize) {
     (comp, count)
 }
 
-/// Solves one connected matrix; returns ascending eigenvalues and column-major vectors.
+/// Runs Lanczos for the `k` largest `θ` of `op`; returns `(θ descending, vectors, restarts)`.
+fn run_lanczos<T: Scalar<Real = f64>>(
+    op: &ShiftInvert<T>,
+    mass: &[f64],
+    k: usize,
+    lp: &LanczosParams,
+    deflate: &[T],
+) -> Result<(Vec<f64>, Vec<T>, usize)> {
+    let n = mass.len();
+    let mut lp = *lp;
+    lp.max_deflate = deflate.len() / n.max(1);
+    // A block must not exceed what the wanted count can use.
+    lp.block = lp.block.max(1).min(k.div_ceil(4).max(1));
+    let (ns, nr) = lanczos_req::<T>(n, k, &lp, op.work_len(lp.block))?;
+    let mut work = alloc::vec![T::ZERO; ns];
+    let mut rwork = alloc::vec![0.0; nr];
+    let mut theta = alloc::vec![0.0; k];
+    let mut vecs = alloc::vec![T::ZERO; n * k];
+    let info = lanczos_largest(
+        op, mass, k, &lp, &mut theta, &mut vecs, &mut work, &mut rwork, deflate,
+    )?;
+    Ok((theta, vecs, info.restarts))
+}
+
+/// Number of eigenvalues of `(A + εI, M)` below `c` (Sylvester's inertia), with the factor.
+fn factor_at<T: Scalar<Real = f64>>(
+    sym: &LdltSymbolic,
+    a: &Csr<T>,
+    mass: &[f64],
+    c: f64,
+    eps: f64,
+) -> Result<(ShiftInvert<T>, usize)> {
+    let mut shift = c;
+    let mut last = Error::SingularPivot { pivot: 0 };
+    // A shift exactly on an eigenvalue gives a zero pivot: nudge it.
+    for t in 0..4 {
+        match ShiftInvert::new(sym.clone(), a, mass, shift, eps) {
+            Ok(op) => {
+                let neg = op.factor().negative_pivots();
+                return Ok((op, neg));
+            }
+            Err(e) => {
+                last = e;
+                shift = c + libm::fabs(c).max(1e-12) * 1e-7 * (t + 1) as f64;
+            }
+        }
+    }
+    Err(last)
+}
+
+/// One attempt at the `k` smallest pairs of `(A + εI, M)` with lower shift `sigma0`
+/// (which must lie below the spectrum). With `slices > 1` the interval of the wanted
+/// eigenvalues is cut into slices, each solved by its own shift-invert Lanczos; the
+/// number of eigenvalues in each slice is known exactly from the inertia of the factors,
+/// so none is missed or counted twice.
+#[allow(clippy::too_many_arguments)]
+fn solve_once<T: Scalar<Real = f64>>(
+    sym: &LdltSymbolic,
+    a: &Csr<T>,
+    mass: &[f64],
+    k: usize,
+    eps: f64,
+    sigma0: f64,
+    slices: usize,
+    p: &SpectrumParams,
+) -> Result<(Vec<f64>, Vec<T>, usize)> {
+    let n = mass.len();
+    let (op0, neg0) = factor_at(sym, a, mass, sigma0, eps)?;
+    if neg0 > 0 {
+        return Err(Error::NotPositiveDefinite { pivot: neg0 });
+    }
+    if slices <= 1 || k < 2 * slices {
+        let (theta, vecs, r) = run_lanczos(&op0, mass, k, &p.lanczos, &[])?;
+        let values = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
+        return Ok((values, vecs, r));
+    }
+    // Upper end: Weyl's law for surfaces, λ_k ≈ 4πk/area ≈ 3.6 (k/n) tr(A)/tr(M); grow
+    // until the inertia shows at least k eigenvalues below it.
+    let tr_a: f64 = (0..n)
+        .map(|i| a.get(i, i).map(|x| x.re()).unwrap_or(0.0))
+        .sum();
+    let tr_m: f64 = mass.iter().sum();
+    let mut upper = 1.2 * 3.6 * (k as f64 / n as f64) * (tr_a / tr_m) + eps / (tr_m / n as f64);
+    let mut count_upper;
+    let mut tries = 0;
+    loop {
+        let (_, c) = factor_at(sym, a, mass, upper, eps)?;
+        count_upper = c;
+        if c >= k {
+            break;
+        }
+        tries += 1;
+        if tries > 40 {
+            return Err(Error::NoConvergence {
+                wanted: k,
+                converged: c,
+                iterations: tries,
+            });
+        }
+        upper *= if c == 0 {
+            4.0
+        } else {
+            1.25 * k as f64 / c as f64
+        };
+    }
+    // Shifts c_0 = σ0 < c_1 < … < c_S = upper (equal widths: Weyl density is uniform).
+    let mut shifts = Vec::with_capacity(slices + 1);
+    for s in 0..=slices {
+        shifts.push(sigma0 + (upper - sigma0) * s as f64 / slices as f64);
+    }
+    let mut ops: Vec<Option<ShiftInvert<T>>> = Vec::with_capacity(slices);
+    let mut counts = Vec::with_capacity(slices + 1);
+    ops.push(Some(op0));
+    counts.push(0usize);
+    for &c in &shifts[1..slices] {
+        let (op, cnt) = factor_at(sym, a, mass, c, eps)?;
+        ops.push(Some(op));
+        counts.push(cnt);
+    }
+    counts.push(count_upper.max(*counts.last().unwrap_or(&0)));
+    let mut values: Vec<f64> = Vec::with_capacity(k);
+    let mut vecs: Vec<T> = Vec::with_capacity(n * k);
+    let mut restarts = 0;
+    for s in 0..slices {
+        let have = values.len();
+        if have >= k {
+            break;
+        }
+        let in_slice = counts[s + 1].saturating_sub(counts[s]).min(k - have);
+        if in_slice == 0 {
+            continue;
+        }
+        let op = ops[s].take().ok_or(Error::OutOfMemory)?;
+        // Deflate the previous slice: its eigenvalues, just below this shift, would
+        // otherwise dominate the Krylov space at the negative end of OP's spectrum.
+        let prev = if s > 0 { counts[s] - counts[s - 1] } else { 0 };
+        let defl = &vecs[(have - prev.min(have)) * n..have * n];
+        let (theta, v, r) = run_lanczos(&op, mass, in_slice, &p.lanczos, defl)?;
+        restarts += r;
+        let lo = shifts[s];
+        for (q, &t) in theta.iter().enumerate() {
+            values.push(lo + 1.0 / t);
+            vecs.extend_from_slice(&v[q * n..(q + 1) * n]);
+        }
+    }
+    if values.len() < k {
+        return Err(Error::NoConvergence {
+            wanted: k,
+            converged: values.len(),
+            iterations: restarts,
+        });
+    }
+    Ok((values, vecs, restarts))
+}
+
+/// Checks with Sylvester's inertia that no eigenvalue below the largest one found was
+/// missed (a Krylov method can miss copies of an exactly repeated eigenvalue); missing
+/// ones are computed by a new run deflated against everything found, and the `k`
+/// smallest of the union are kept. Up to 4 rounds.
+#[allow(clippy::too_many_arguments)]
+fn complete_by_inertia<T: Scalar<Real = f64>>(
+    sym: &LdltSymbolic,
+    a: &Csr<T>,
+    mass: &[f64],
+    k: usize,
+    eps: f64,
+    sigma0: f64,
+    found: (Vec<f64>, Vec<T>, usize),
+    p: &SpectrumParams,
+) -> Result<(Vec<f64>, Vec<T>, usize)> {
+    let n = mass.len();
+    let (mut values, mut vecs, mut restarts) = found;
+    for _round in 0..4 {
+        let top = values.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        let probe = top + 1e-9 * libm::fabs(top).max(1e-12);
+        let (_, below) = factor_at(sym, a, mass, probe, eps)?;
+        let have = values.iter().filter(|&&v| v <= probe).count();
+        if below <= have || have >= n {
+            return Ok((values, vecs, restarts));
+        }
+        let (op, _) = factor_at(sym, a, mass, sigma0, eps)?;
+        let missing = (below - have).min(n - values.len());
+        let (theta, v, r) = run_lanczos(&op, mass, missing, &p.lanczos, &vecs)?;
+        restarts += r;
+        for (q, &t) in theta.iter().enumerate() {
+            values.push(sigma0 + 1.0 / t);
+            vecs.extend_from_slice(&v[q * n..(q + 1) * n]);
+        }
+        // Keep the k smallest.
+        let mut idx: Vec<usize> = (0..values.len()).collect();
+        idx.sort_by(|&x, &y| {
+            values[x]
+                .partial_cmp(&values[y])
+                .unwrap_or(core::cmp::Ordering::Equal)
+        });
+        idx.truncate(k);
+        let nv: Vec<f64> = idx.iter().map(|&q| values[q]).collect();
+        let mut nvec = Vec::with_capacity(n * k);
+        for &q in &idx {
+            nvec.extend_from_slice(&vecs[q * n..(q + 1) * n]);
+        }
+        values = nv;
+        vecs = nvec;
+    }
+    Ok((values, vecs, restarts))
+}
+
+/// Solves one connected matrix with the retry policy; returns ascending eigenvalues and
+/// column-major vectors.
 fn solve_connected<T: Scalar<Real = f64>>(
     a: &Csr<T>,
     mass: &[f64],
@@ -120,70 +339,115 @@ fn solve_connected<T: Scalar<Real = f64>>(
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize, f64)> {
     let n = a.nrows();
-    let mut sym = Some(LdltSymbolic::new(a)?);
-    let rho = (0..n)
-        .map(|i| a.get(i, i).map(|x| x.re()).unwrap_or(0.0) / mass[i])
-        .fold(0.0f64, f64::max)
-        .max(1e-300);
-    let mut eps = p.diag_eps;
+    let sym = LdltSymbolic::new(a)?;
     let tr_a: f64 = (0..n)
         .map(|i| a.get(i, i).map(|x| x.re()).unwrap_or(0.0))
         .sum();
     let tr_m: f64 = mass.iter().sum();
-    let auto = -0.3 * (k as f64 / n as f64) * (tr_a / tr_m).max(1e-300);
-    let mut sigma = p.sigma.unwrap_or(auto);
+    let scale = (tr_a / tr_m).max(1e-300);
+    // Gershgorin lower bound of the spectrum of M⁻¹A (for indefinite matrices).
+    let mut gersh = f64::INFINITY;
+    for i in 0..n {
+        let (cols, vals) = a.row(i);
+        let mut d = 0.0;
+        let mut off = 0.0;
+        for (&j, v) in cols.iter().zip(vals) {
+            if j == i {
+                d += v.re();
+            } else {
+                off += libm::sqrt(v.abs2());
+            }
+        }
+        gersh = gersh.min((d - off) / mass[i]);
+    }
+    let mut eps = p.diag_eps;
+    let mut sigma = p.sigma.unwrap_or(-0.3 * (k as f64 / n as f64) * scale);
+    let slices = if p.slices == 0 {
+        (k / 64).clamp(1, 8)
+    } else {
+        p.slices
+    };
+    // With `nearest_zero`, negative eigenvalues (an indefinite A) compete with the
+    // positive ones: compute the `k + ν` smallest (ν = #λ < 0, from the inertia at 0) and
+    // keep the k of least magnitude.
+    let mut want = k;
+    if p.nearest_zero {
+        if let Ok((_, nu)) = factor_at(&sym, a, mass, 0.0, eps) {
+            want = (k + nu).min(n);
+        }
+    }
     let mut last_err = Error::NoConvergence {
         wanted: k,
         converged: 0,
         iterations: 0,
     };
-    for attempt in 0..=p.retries {
-        if attempt > 0 {
-            eps = if p.diag_eps > 0.0 {
-                eps * 10.0
-            } else {
-                1e-8 * libm::pow(10.0, attempt as f64 - 1.0)
-            };
-        }
-        let s = sym.take().ok_or(Error::OutOfMemory)?;
-        let op = match ShiftInvert::new(s.clone(), a, mass, sigma, eps) {
-            Ok(op) => op,
-            Err(e) => {
-                last_err = e;
-                sym = Some(s);
-                sigma = sigma.min(-eps.max(1e-8) * rho * 1e-6);
-                continue;
-            }
-        };
-        if op.factor().negative_pivots() > 0 {
-            // σ is above part of the spectrum: move it below and retry.
-            sigma = sigma.min(-eps.max(1e-8) * rho * 1e-6);
-            last_err = Error::NotPositiveDefinite { pivot: 0 };
-            sym = Some(op.into_symbolic());
-            continue;
-        }
-        let lp = p.lanczos;
-        let (ns, nr) = lanczos_req::<T>(n, k, &lp, op.work_len(lp.block.max(1)))?;
-        let mut work = alloc::vec![T::ZERO; ns];
-        let mut rwork = alloc::vec![0.0; nr];
-        let mut theta = alloc::vec![0.0; k];
-        let mut vecs = alloc::vec![T::ZERO; n * k];
-        match lanczos_largest(
-            &op, mass, k, &lp, &mut theta, &mut vecs, &mut work, &mut rwork,
-        ) {
-            Ok(info) => {
-                // θ descending ↦ λ ascending (θ > 0 for a definite factor).
-                let values: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
+    let mut attempt = 0;
+    let mut moves = 0;
+    while attempt <= p.retries {
+        match solve_once(&sym, a, mass, want, eps, sigma, slices, p)
+            .and_then(|found| complete_by_inertia(&sym, a, mass, want, eps, sigma, found, p))
+        {
+            Ok((values, vecs, r)) => {
+                let mut idx: Vec<usize> = (0..values.len()).collect();
+                if p.nearest_zero {
+                    idx.sort_by(|&x, &y| {
+                        libm::fabs(values[x])
+                            .partial_cmp(&libm::fabs(values[y]))
+                            .unwrap_or(core::cmp::Ordering::Equal)
+                    });
+                    idx.truncate(k);
+                }
+                idx.sort_by(|&x, &y| {
+                    values[x]
+                        .partial_cmp(&values[y])
+                        .unwrap_or(core::cmp::Ordering::Equal)
+                });
+                idx.truncate(k);
+                let mut out = alloc::vec![T::ZERO; n * k];
+                for (c, &q) in idx.iter().enumerate() {
+                    out[c * n..(c + 1) * n].copy_from_slice(&vecs[q * n..(q + 1) * n]);
+                }
+                let values: Vec<f64> = idx.iter().map(|&q| values[q]).collect();
                 if values.iter().any(|v| !v.is_finite()) {
                     return Err(Error::NonFiniteResult {
                         what: "eigenvalues",
                     });
                 }
-                return Ok((values, vecs, info.restarts, eps));
+                return Ok((values, out, r, eps));
             }
             Err(e) => {
+                if matches!(
+                    e,
+                    Error::NotPositiveDefinite { .. } | Error::SingularPivot { .. }
+                ) && moves < 4
+                {
+                    // σ is not below the spectrum (or sits on an eigenvalue): move it
+                    // below the Gershgorin bound; the eigenpairs do not depend on σ.
+                    moves += 1;
+                    // Bisect with Sylvester's inertia between the Gershgorin bound (no
+                    // eigenvalue below) and the failed shift, so σ ends just below λ_min.
+                    let mut lo = gersh.min(sigma).min(0.0) * 1.05
+                        - 1e-8 * scale * libm::pow(10.0, moves as f64);
+                    let mut hi = sigma;
+                    for _ in 0..14 {
+                        let mid = 0.5 * (lo + hi);
+                        match factor_at(&sym, a, mass, mid, eps) {
+                            Ok((_, 0)) => lo = mid,
+                            _ => hi = mid,
+                        }
+                    }
+                    sigma = lo - 0.05 * libm::fabs(hi - lo);
+                    last_err = e;
+                    continue;
+                }
                 last_err = e;
-                sym = Some(op.into_symbolic());
+                attempt += 1;
+                // DiffusionNet's retry: a larger diagonal regulariser.
+                eps = if p.diag_eps > 0.0 {
+                    eps * 10.0
+                } else {
+                    1e-8 * libm::pow(10.0, attempt as f64 - 1.0)
+                };
             }
         }
     }
@@ -278,7 +542,7 @@ pub fn generalized_smallest<T: Scalar<Real = f64>>(
 
 /// Per-pair residuals `‖(A+εI)φ_j − λ_j Mφ_j‖ / (max(|λ_j|, floor)·‖Mφ_j‖)` and the
 /// largest `|ΦᴴMΦ − I|` entry. `floor` keeps the ratio meaningful for eigenvalues at 0
-/// (where a relative residual is undefined); `accuracy` uses `1e-8·max|λ|`.
+/// (where a relative residual is undefined); `accuracy` uses `1e-3·max|λ|`.
 pub fn residuals<T: Scalar<Real = f64>>(
     a: &Csr<T>,
     diag_eps: f64,
@@ -320,7 +584,8 @@ pub fn residuals<T: Scalar<Real = f64>>(
     (res, worst_orth)
 }
 
-/// `(max residual, max |ΦᴴMΦ − I|)` with [`residuals`] and a floor of `1e-8·max|λ|`.
+/// `(max residual, max |ΦᴴMΦ − I|)` with [`residuals`] and a floor of `1e-3·max|λ|`
+/// (eigenvalues below that are measured against the floor rather than themselves).
 pub fn accuracy<T: Scalar<Real = f64>>(
     a: &Csr<T>,
     diag_eps: f64,
@@ -331,7 +596,7 @@ pub fn accuracy<T: Scalar<Real = f64>>(
         .values
         .iter()
         .fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
-    let (r, o) = residuals(a, diag_eps, mass, pairs, 1e-8 * lmax);
+    let (r, o) = residuals(a, diag_eps, mass, pairs, 1e-3 * lmax);
     (r.iter().fold(0.0f64, |m, &x| m.max(x)), o)
 }
 

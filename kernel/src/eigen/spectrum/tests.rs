@@ -1,93 +1,176 @@
-//! The spectrum against dense solutions on small meshes.
+//! The spectrum against dense solutions on small meshes: one and several components,
+//! boundaries, exact multiplicities, complex Hermitian, slicing on and off.
 
 use super::*;
-use crate::geometry::{cotan_laplacian, mass_lumped, COTAN_DENOM_EPS};
-use crate::mesh::shapes::demo_blob;
-use alloc::format;
+use crate::geometry::{
+    connection_laplacian, cotan_laplacian, mass_lumped, mass_voronoi, polar_coordinates,
+    COTAN_DENOM_EPS,
+};
+use crate::mesh::shapes::{demo_blob, grid, icosphere};
+use crate::mesh::TriMesh;
 use alloc::vec::Vec;
 use nalgebra::{DMatrix, SymmetricEigen};
+use num_complex::Complex64;
 
-fn dense_gen(a: &Csr<f64>, eps: f64, m: &[f64]) -> Vec<f64> {
+/// Dense generalized eigenvalues of `(A + εI, M)`, real or complex (real embedding).
+fn dense_gen<T: Scalar<Real = f64>>(a: &Csr<T>, eps: f64, m: &[f64]) -> Vec<f64> {
     let n = a.nrows();
-    let mut d = DMatrix::zeros(n, n);
+    let s = if T::COMPLEX { 2 } else { 1 };
+    let mut d = DMatrix::zeros(s * n, s * n);
     for i in 0..n {
         let (c, v) = a.row(i);
-        for (&j, &x) in c.iter().zip(v) {
-            d[(i, j)] = x / libm::sqrt(m[i] * m[j]);
+        for (&j, x) in c.iter().zip(v) {
+            let w = 1.0 / libm::sqrt(m[i] * m[j]);
+            d[(i, j)] = x.re() * w;
+            if T::COMPLEX {
+                d[(n + i, n + j)] = x.re() * w;
+                d[(i, n + j)] = -x.im() * w;
+                d[(n + i, j)] = x.im() * w;
+            }
         }
         d[(i, i)] += eps / m[i];
+        if T::COMPLEX {
+            d[(n + i, n + i)] += eps / m[i];
+        }
     }
     let mut ev: Vec<f64> = SymmetricEigen::new(d).eigenvalues.iter().copied().collect();
     ev.sort_by(|x, y| x.partial_cmp(y).unwrap());
-    ev
+    ev.into_iter().step_by(s).collect()
+}
+
+fn check<T: Scalar<Real = f64>>(a: &Csr<T>, m: &[f64], p: &SpectrumParams, what: &str) {
+    let e = generalized_smallest(a, m, p).unwrap_or_else(|err| panic!("{what}: {err}"));
+    let d = dense_gen(a, p.diag_eps, m);
+    let scale = d[p.k - 1].abs().max(1e-300);
+    for j in 0..p.k {
+        let expect = if p.clip_negative { d[j].max(0.0) } else { d[j] };
+        let err = (e.values[j] - expect).abs();
+        assert!(
+            err <= 1e-9 * expect.abs() + 1e-11 * scale,
+            "{what}: eigenvalue {j}: {} vs dense {expect}",
+            e.values[j]
+        );
+    }
+    let (res, orth) = accuracy(a, p.diag_eps, m, &e);
+    if res >= 1e-8 {
+        let (r, _) = residuals(a, p.diag_eps, m, &e, 0.0);
+        std::println!(
+            "{what}: {:?}",
+            r.iter()
+                .zip(&e.values)
+                .map(|(x, l)| alloc::format!("{l:.3e}:{x:.1e}"))
+                .collect::<Vec<_>>()
+        );
+    }
+    assert!(res < 1e-8, "{what}: residual {res:e}");
+    assert!(orth < 1e-10, "{what}: orthonormality {orth:e}");
 }
 
 #[test]
-fn debug_blob() {
+fn real_spectrum_matches_dense_with_and_without_slices() {
     let mesh = demo_blob(2);
     let l = cotan_laplacian(&mesh, COTAN_DENOM_EPS);
     let m = mass_lumped(&mesh);
-    for (block, ncv, sigma) in [
-        (1usize, 0usize, 1e-8),
-        (1, 0, -1.0),
-        (1, 100, -1.0),
-        (4, 0, -1.0),
-    ] {
-        let mut p = SpectrumParams::diffusionnet(20);
-        p.sigma = Some(sigma);
+    for (k, slices, block) in [(20, 1, 1), (20, 1, 4), (40, 3, 4), (60, 4, 2), (162, 1, 4)] {
+        let mut p = SpectrumParams::diffusionnet(k);
+        p.slices = slices;
         p.lanczos.block = block;
-        p.lanczos.ncv = ncv;
-        p.retries = 0;
-        let e = match generalized_smallest(&l, &m, &p) {
-            Ok(e) => e,
-            Err(err) => {
-                std::println!("block {block}: {err}");
-                continue;
-            }
-        };
-        let d = dense_gen(&l, 1e-8, &m);
-        let (res, orth) = accuracy(&l, 1e-8, &m, &e);
-        let (rr, _) = residuals(&l, 1e-8, &m, &e, 0.0);
-        std::println!(
-            "{:?}",
-            rr.iter().map(|x| format!("{x:.1e}")).collect::<Vec<_>>()
+        check(
+            &l,
+            &m,
+            &p,
+            &alloc::format!("blob k={k} slices={slices} b={block}"),
         );
-        std::println!(
-            "block {block} ncv {ncv} sigma {sigma}: restarts {} residual {res:e} orth {orth:e}",
-            e.restarts
-        );
-        for j in 0..20 {
-            std::println!("{block} {j} {} {}", e.values[j], d[j]);
-        }
     }
 }
 
 #[test]
-fn debug_block_lanczos() {
-    use crate::eigen::{lanczos_largest, lanczos_req, LanczosParams, LinOp, ShiftInvert};
-    let mesh = demo_blob(2);
+fn exact_multiplicities_components_and_boundaries() {
+    // The icosphere has eigenvalue clusters of exact multiplicity (icosahedral symmetry).
+    let s = icosphere(2);
+    let l = cotan_laplacian(&s, COTAN_DENOM_EPS);
+    let m = mass_lumped(&s);
+    let mut p = SpectrumParams::diffusionnet(30);
+    p.slices = 2;
+    check(&l, &m, &p, "icosphere");
+    // Three components (repeated zero eigenvalue), one with a boundary.
+    let (mut v, mut f) = icosphere(1).into_parts();
+    for (off, mesh) in [(3.0, icosphere(1)), (7.0, grid(4, 3))] {
+        let base = v.len() as u32;
+        let (v2, f2) = mesh.into_parts();
+        v.extend(v2.iter().map(|p| [p[0] + off, p[1], p[2]]));
+        f.extend(f2.iter().map(|t| t.map(|i| i + base)));
+    }
+    let mesh = TriMesh::new(v, f).unwrap();
     let l = cotan_laplacian(&mesh, COTAN_DENOM_EPS);
     let m = mass_lumped(&mesh);
-    let n = l.nrows();
-    let d = dense_gen(&l, 1e-8, &m);
-    for (b, ncv) in [(1usize, 44usize), (2, 44), (4, 44), (4, 80)] {
-        let op = ShiftInvert::new(LdltSymbolic::new(&l).unwrap(), &l, &m, -1.0, 1e-8).unwrap();
-        let p = LanczosParams {
-            block: b,
-            ncv,
-            max_restarts: 300,
-            ..LanczosParams::default()
-        };
-        let k = 20;
-        let (ns, nr) = lanczos_req::<f64>(n, k, &p, op.work_len(b)).unwrap();
-        let mut w = alloc::vec![0.0; ns];
-        let mut rw = alloc::vec![0.0; nr];
-        let mut th = alloc::vec![0.0; k];
-        let mut ve = alloc::vec![0.0; n * k];
-        let r = lanczos_largest(&op, &m, k, &p, &mut th, &mut ve, &mut w, &mut rw);
-        std::println!("b={b} ncv={ncv}: {:?}", r.map(|i| i.restarts));
-        for q in [0usize, 5, 19] {
-            std::println!("  {q}: {} vs {}", -1.0 + 1.0 / th[q], d[q]);
-        }
+    let e = generalized_smallest(&l, &m, &SpectrumParams::diffusionnet(12)).unwrap();
+    assert!(
+        e.values[..3].iter().all(|&x| x < 1e-5),
+        "three near-zero eigenvalues: {:?}",
+        &e.values[..4]
+    );
+    assert!(e.values[3] > 1e-2);
+    check(
+        &l,
+        &m,
+        &SpectrumParams::diffusionnet(12),
+        "three components",
+    );
+    // A flat grid (boundary everywhere).
+    let g = grid(9, 7);
+    check(
+        &cotan_laplacian(&g, COTAN_DENOM_EPS),
+        &mass_lumped(&g),
+        &SpectrumParams::diffusionnet(25),
+        "grid",
+    );
+}
+
+#[test]
+fn complex_connection_spectrum_matches_dense() {
+    for (mesh, k, what) in [
+        (demo_blob(2), 20, "blob"),
+        (grid(8, 6), 15, "grid"),
+        (icosphere(2), 20, "sphere"),
+    ] {
+        let lc = connection_laplacian(&mesh, &polar_coordinates(&mesh, None));
+        let mv = mass_voronoi(&mesh);
+        check::<Complex64>(&lc, &mv, &SpectrumParams::connection(k), what);
     }
+}
+
+#[test]
+fn tiny_and_invalid_inputs() {
+    // A tetrahedron: n = 4, all eigenpairs.
+    let v = alloc::vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0]
+    ];
+    let t = TriMesh::new(v, alloc::vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]).unwrap();
+    let l = cotan_laplacian(&t, COTAN_DENOM_EPS);
+    let m = mass_lumped(&t);
+    check(&l, &m, &SpectrumParams::diffusionnet(4), "tet");
+    assert!(generalized_smallest(&l, &m, &SpectrumParams::diffusionnet(5)).is_err());
+    assert!(generalized_smallest(&l, &m, &SpectrumParams::diffusionnet(0)).is_err());
+    let bad = alloc::vec![0.0; 4];
+    assert!(generalized_smallest(&l, &bad, &SpectrumParams::diffusionnet(2)).is_err());
+    // An iteration cap that cannot be met is a clear error, not a hang.
+    let mesh = demo_blob(2);
+    let mut p = SpectrumParams::diffusionnet(40);
+    p.lanczos.max_restarts = 0;
+    p.lanczos.ncv = 44;
+    p.retries = 0;
+    p.slices = 1;
+    let r = generalized_smallest(
+        &cotan_laplacian(&mesh, COTAN_DENOM_EPS),
+        &mass_lumped(&mesh),
+        &p,
+    );
+    assert!(
+        matches!(r, Err(crate::Error::NoConvergence { .. })),
+        "{r:?}"
+    );
 }

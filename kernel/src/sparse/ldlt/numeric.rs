@@ -105,7 +105,7 @@ impl<T: Scalar> Ldlt<T> {
                     y[r] -= self.values[p] * yi;
                 }
                 let l_ki = (yi.scale(T::Real::ONE / self.d[i])).conj();
-                dk = dk - (l_ki * yi).re();
+                dk -= (l_ki * yi).re();
                 self.row_idx[end] = k;
                 self.values[end] = l_ki;
                 lnz[i] += 1;
