@@ -22,6 +22,7 @@ pub fn operators(
     let t0 = Instant::now();
     let l = load(path, normalize)?;
     let ops = ShapeOperators::compute(&l.mesh).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut stages: Vec<(&str, f64)> = vec![("read+operators", t0.elapsed().as_secs_f64())];
     let n = l.mesh.n_vertices();
     let mut w = NpzWriter::new();
     let flat = |v: &[[f64; 3]]| NpyData::F64(v.iter().flatten().copied().collect());
@@ -92,12 +93,7 @@ pub fn operators(
             vec![n, e.values.len()],
             NpyData::F64(e.vectors),
         )?;
-        if slow || t.elapsed().as_secs_f64() > 1.0 {
-            eprintln!(
-                "duofm: Laplacian spectrum in {:.2} s",
-                t.elapsed().as_secs_f64()
-            );
-        }
+        stages.push(("spectrum", t.elapsed().as_secs_f64()));
     }
     if kq > 0 {
         let t = Instant::now();
@@ -116,20 +112,20 @@ pub fn operators(
             vec![n, e.values.len()],
             NpyData::C128(e.vectors),
         )?;
-        if slow || t.elapsed().as_secs_f64() > 1.0 {
-            eprintln!(
-                "duofm: connection spectrum in {:.2} s",
-                t.elapsed().as_secs_f64()
-            );
-        }
+        stages.push(("connection spectrum", t.elapsed().as_secs_f64()));
     }
     std::fs::write(out, w.finish()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    let detail: Vec<String> = stages
+        .iter()
+        .map(|(s, t)| format!("{s} {t:.3} s"))
+        .collect();
     eprintln!(
-        "duofm: {} vertices, {} faces -> {} ({:.2} s)",
+        "duofm: {} vertices, {} faces -> {} (total {:.3} s: {})",
         n,
         l.mesh.n_faces(),
         out.display(),
-        t0.elapsed().as_secs_f64()
+        t0.elapsed().as_secs_f64(),
+        detail.join(", ")
     );
     Ok(())
 }

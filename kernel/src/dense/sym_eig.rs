@@ -32,7 +32,10 @@ pub fn sym_eig(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<
         });
     }
     tred2(a, n, d, e);
+    // QL works on eigenvector columns: transpose so that each column is contiguous.
+    transpose_square(a, n);
     tql2(a, n, d, e)?;
+    transpose_square(a, n);
     Ok(())
 }
 
@@ -135,7 +138,17 @@ fn tred2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) {
     e[0] = 0.0;
 }
 
-fn tql2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
+fn transpose_square(a: &mut [f64], n: usize) {
+    for i in 0..n {
+        for j in i + 1..n {
+            a.swap(i * n + j, j * n + i);
+        }
+    }
+}
+
+/// Implicit QL on the tridiagonal `(d, e)`, accumulating into `vt`, which holds the
+/// eigenvector matrix transposed (row `i` of `vt` is column `i` of `V`).
+fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
     for i in 1..n {
         e[i - 1] = e[i];
     }
@@ -199,12 +212,14 @@ fn tql2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
                     c = p / r;
                     p = c * d[i] - s * g;
                     d[i + 1] = h + s * (c * g + s * d[i]);
-                    for k in 0..n {
-                        let row = k * n;
-                        let h2 = v[row + i + 1];
-                        let vi = v[row + i];
-                        v[row + i + 1] = s * vi + c * h2;
-                        v[row + i] = c * vi - s * h2;
+                    let (lo, hi) = vt.split_at_mut((i + 1) * n);
+                    let ci = &mut lo[i * n..];
+                    let cn = &mut hi[..n];
+                    for (x, y) in ci.iter_mut().zip(cn.iter_mut()) {
+                        let h2 = *y;
+                        let vi = *x;
+                        *y = s * vi + c * h2;
+                        *x = c * vi - s * h2;
                     }
                 }
                 p = -s * s2 * c3 * el1 * e[l] / dl1;
@@ -232,7 +247,7 @@ fn tql2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
             d[k] = d[i];
             d[i] = p;
             for r in 0..n {
-                v.swap(r * n + i, r * n + k);
+                vt.swap(i * n + r, k * n + r);
             }
         }
     }

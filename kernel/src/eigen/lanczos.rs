@@ -237,7 +237,20 @@ fn orthonormalize<T: Scalar<Real = f64>>(
 ) -> Result<()> {
     let mut hs = hsum;
     let nd = defl.len() / n.max(1);
-    for _pass in 0..2 {
+    // DGKS: the second Gram–Schmidt pass runs only when the first removed more than
+    // 1 − 1/√2 of some column's norm (Daniel, Gragg, Kaufman & Stewart 1976).
+    for c in 0..b {
+        r[c] = m_norm(&w[c * n..(c + 1) * n], mass);
+    }
+    for pass in 0..2 {
+        if pass == 1 {
+            let keep = (0..b).all(|c| {
+                m_norm(&w[c * n..(c + 1) * n], mass) > core::f64::consts::FRAC_1_SQRT_2 * r[c]
+            });
+            if keep {
+                break;
+            }
+        }
         if nd > 0 {
             times_mass(w, mass, mw, n, b);
             project(defl, n, nd, mw, b, h);

@@ -40,8 +40,6 @@ pub struct SpectrumParams {
     pub retries: usize,
     /// Clip negative eigenvalues to 0.
     pub clip_negative: bool,
-    /// Number of spectrum slices (0: automatic, `clamp(k/64, 1, 8)`).
-    pub slices: usize,
     /// Return the `k` eigenvalues of least magnitude (SciPy's `sigma=0, which='LM'`)
     /// instead of the `k` smallest; they differ only for an indefinite `A`.
     pub nearest_zero: bool,
@@ -58,7 +56,6 @@ impl SpectrumParams {
             sigma: None,
             retries: 4,
             clip_negative: true,
-            slices: 0,
             nearest_zero: false,
             lanczos: LanczosParams {
                 block: 4,
@@ -76,7 +73,6 @@ impl SpectrumParams {
             sigma: None,
             retries: 4,
             clip_negative: false,
-            slices: 0,
             nearest_zero: true,
             lanczos: LanczosParams::default(),
         }
@@ -173,12 +169,8 @@ fn factor_at<T: Scalar<Real = f64>>(
     Err(last)
 }
 
-/// One attempt at the `k` smallest pairs of `(A + εI, M)` with lower shift `sigma0`
-/// (which must lie below the spectrum). With `slices > 1` the interval of the wanted
-/// eigenvalues is cut into slices, each solved by its own shift-invert Lanczos; the
-/// number of eigenvalues in each slice is known exactly from the inertia of the factors,
-/// so none is missed or counted twice.
-#[allow(clippy::too_many_arguments)]
+/// One attempt at the `k` smallest pairs of `(A + εI, M)` with the shift `sigma0`, which
+/// must lie below the spectrum (checked by the inertia of the factor).
 fn solve_once<T: Scalar<Real = f64>>(
     sym: &LdltSymbolic,
     a: &Csr<T>,
@@ -186,96 +178,15 @@ fn solve_once<T: Scalar<Real = f64>>(
     k: usize,
     eps: f64,
     sigma0: f64,
-    slices: usize,
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
-    let n = mass.len();
-    let (op0, neg0) = factor_at(sym, a, mass, sigma0, eps)?;
-    if neg0 > 0 {
-        return Err(Error::NotPositiveDefinite { pivot: neg0 });
+    let (op, neg) = factor_at(sym, a, mass, sigma0, eps)?;
+    if neg > 0 {
+        return Err(Error::NotPositiveDefinite { pivot: neg });
     }
-    if slices <= 1 || k < 2 * slices {
-        let (theta, vecs, r) = run_lanczos(&op0, mass, k, &p.lanczos, &[])?;
-        let values = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
-        return Ok((values, vecs, r));
-    }
-    // Upper end: Weyl's law for surfaces, λ_k ≈ 4πk/area ≈ 3.6 (k/n) tr(A)/tr(M); grow
-    // until the inertia shows at least k eigenvalues below it.
-    let tr_a: f64 = (0..n)
-        .map(|i| a.get(i, i).map(|x| x.re()).unwrap_or(0.0))
-        .sum();
-    let tr_m: f64 = mass.iter().sum();
-    let mut upper = 1.2 * 3.6 * (k as f64 / n as f64) * (tr_a / tr_m) + eps / (tr_m / n as f64);
-    let mut count_upper;
-    let mut tries = 0;
-    loop {
-        let (_, c) = factor_at(sym, a, mass, upper, eps)?;
-        count_upper = c;
-        if c >= k {
-            break;
-        }
-        tries += 1;
-        if tries > 40 {
-            return Err(Error::NoConvergence {
-                wanted: k,
-                converged: c,
-                iterations: tries,
-            });
-        }
-        upper *= if c == 0 {
-            4.0
-        } else {
-            1.25 * k as f64 / c as f64
-        };
-    }
-    // Shifts c_0 = σ0 < c_1 < … < c_S = upper (equal widths: Weyl density is uniform).
-    let mut shifts = Vec::with_capacity(slices + 1);
-    for s in 0..=slices {
-        shifts.push(sigma0 + (upper - sigma0) * s as f64 / slices as f64);
-    }
-    let mut ops: Vec<Option<ShiftInvert<T>>> = Vec::with_capacity(slices);
-    let mut counts = Vec::with_capacity(slices + 1);
-    ops.push(Some(op0));
-    counts.push(0usize);
-    for &c in &shifts[1..slices] {
-        let (op, cnt) = factor_at(sym, a, mass, c, eps)?;
-        ops.push(Some(op));
-        counts.push(cnt);
-    }
-    counts.push(count_upper.max(*counts.last().unwrap_or(&0)));
-    let mut values: Vec<f64> = Vec::with_capacity(k);
-    let mut vecs: Vec<T> = Vec::with_capacity(n * k);
-    let mut restarts = 0;
-    for s in 0..slices {
-        let have = values.len();
-        if have >= k {
-            break;
-        }
-        let in_slice = counts[s + 1].saturating_sub(counts[s]).min(k - have);
-        if in_slice == 0 {
-            continue;
-        }
-        let op = ops[s].take().ok_or(Error::OutOfMemory)?;
-        // Deflate the previous slice: its eigenvalues, just below this shift, would
-        // otherwise dominate the Krylov space at the negative end of OP's spectrum.
-        let prev = if s > 0 { counts[s] - counts[s - 1] } else { 0 };
-        let defl = &vecs[(have - prev.min(have)) * n..have * n];
-        let (theta, v, r) = run_lanczos(&op, mass, in_slice, &p.lanczos, defl)?;
-        restarts += r;
-        let lo = shifts[s];
-        for (q, &t) in theta.iter().enumerate() {
-            values.push(lo + 1.0 / t);
-            vecs.extend_from_slice(&v[q * n..(q + 1) * n]);
-        }
-    }
-    if values.len() < k {
-        return Err(Error::NoConvergence {
-            wanted: k,
-            converged: values.len(),
-            iterations: restarts,
-        });
-    }
-    Ok((values, vecs, restarts))
+    let (theta, vecs, r) = run_lanczos(&op, mass, k, &p.lanczos, &[])?;
+    let values = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
+    Ok((values, vecs, r))
 }
 
 /// Checks with Sylvester's inertia that no eigenvalue below the largest one found was
@@ -362,11 +273,6 @@ fn solve_connected<T: Scalar<Real = f64>>(
     }
     let mut eps = p.diag_eps;
     let mut sigma = p.sigma.unwrap_or(-0.3 * (k as f64 / n as f64) * scale);
-    let slices = if p.slices == 0 {
-        (k / 64).clamp(1, 8)
-    } else {
-        p.slices
-    };
     // With `nearest_zero`, negative eigenvalues (an indefinite A) compete with the
     // positive ones: compute the `k + ν` smallest (ν = #λ < 0, from the inertia at 0) and
     // keep the k of least magnitude.
@@ -384,7 +290,7 @@ fn solve_connected<T: Scalar<Real = f64>>(
     let mut attempt = 0;
     let mut moves = 0;
     while attempt <= p.retries {
-        match solve_once(&sym, a, mass, want, eps, sigma, slices, p)
+        match solve_once(&sym, a, mass, want, eps, sigma, p)
             .and_then(|found| complete_by_inertia(&sym, a, mass, want, eps, sigma, found, p))
         {
             Ok((values, vecs, r)) => {

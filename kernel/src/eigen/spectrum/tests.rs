@@ -67,20 +67,14 @@ fn check<T: Scalar<Real = f64>>(a: &Csr<T>, m: &[f64], p: &SpectrumParams, what:
 }
 
 #[test]
-fn real_spectrum_matches_dense_with_and_without_slices() {
+fn real_spectrum_matches_dense() {
     let mesh = demo_blob(2);
     let l = cotan_laplacian(&mesh, COTAN_DENOM_EPS);
     let m = mass_lumped(&mesh);
-    for (k, slices, block) in [(20, 1, 1), (20, 1, 4), (40, 3, 4), (60, 4, 2), (162, 1, 4)] {
+    for (k, block) in [(20, 1), (20, 4), (40, 4), (60, 2), (162, 4)] {
         let mut p = SpectrumParams::diffusionnet(k);
-        p.slices = slices;
         p.lanczos.block = block;
-        check(
-            &l,
-            &m,
-            &p,
-            &alloc::format!("blob k={k} slices={slices} b={block}"),
-        );
+        check(&l, &m, &p, &alloc::format!("blob k={k} b={block}"));
     }
 }
 
@@ -90,8 +84,7 @@ fn exact_multiplicities_components_and_boundaries() {
     let s = icosphere(2);
     let l = cotan_laplacian(&s, COTAN_DENOM_EPS);
     let m = mass_lumped(&s);
-    let mut p = SpectrumParams::diffusionnet(30);
-    p.slices = 2;
+    let p = SpectrumParams::diffusionnet(30);
     check(&l, &m, &p, "icosphere");
     // Three components (repeated zero eigenvalue), one with a boundary.
     let (mut v, mut f) = icosphere(1).into_parts();
@@ -163,7 +156,6 @@ fn tiny_and_invalid_inputs() {
     p.lanczos.max_restarts = 0;
     p.lanczos.ncv = 44;
     p.retries = 0;
-    p.slices = 1;
     let r = generalized_smallest(
         &cotan_laplacian(&mesh, COTAN_DENOM_EPS),
         &mass_lumped(&mesh),

@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""Side-by-side timing and peak memory: `duofm spectrum` against SciPy's eigsh.
+
+For each mesh, in one run on the same machine:
+  * ours:  `duofm spectrum MESH --k 128 --kq 20 --no-normalize` (operators, 128 real and
+           20 complex eigenpairs; the per-stage times come from its own report);
+  * scipy: `eigsh(L + 1e-8 I, k=128, M=diag(mass), sigma=1e-8)` on the very matrices our
+           .npz holds (DiffusionNet's call), in a fresh Python process;
+and the peak resident memory of each process (wait4 ru_maxrss; the SciPy figure includes
+about 60 MB for the interpreter, NumPy and SciPy, measured separately as `baseline`).
+Meshes: FAUST_r tr_reg_000 (5k), the same subdivided once (20k), the armadillo (43k) and
+the armadillo subdivided once (173k). Prints a Markdown table.
+
+Usage:  python3 scripts/bench/spectrum_vs_scipy.py [--quick] [DATA_DIR]
+        (build first: cargo build --release; --quick skips the two subdivided meshes)
+Needs:  numpy scipy
+"""
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+DUOFM = os.path.join(ROOT, "target", "release", "duofm")
+
+SCIPY_CHILD = r"""
+import sys, time, numpy as np, scipy.sparse as sp, scipy.sparse.linalg as sla
+z = np.load(sys.argv[1])
+if sys.argv[2] == "baseline":
+    print("0"); sys.exit(0)
+L = sp.csr_matrix((z["L_data"], z["L_indices"], z["L_indptr"]), shape=tuple(z["L_shape"]))
+m = z["mass"]; n = L.shape[0]
+t = time.time()
+w = sla.eigsh(L + 1e-8 * sp.identity(n), k=128, M=sp.diags(m), sigma=1e-8)
+print(time.time() - t)
+"""
+
+
+def read_mesh(path):
+    if path.endswith(".obj"):
+        V, F = [], []
+        for line in open(path):
+            p = line.split()
+            if not p:
+                continue
+            if p[0] == "v":
+                V.append([float(x) for x in p[1:4]])
+            elif p[0] == "f":
+                F.append([int(x.split("/")[0]) - 1 for x in p[1:4]])
+        return np.array(V), np.array(F)
+    toks = open(path).read().split()
+    assert toks[0] == "OFF"
+    nv, nf = int(toks[1]), int(toks[2])
+    V = np.array(toks[4:4 + 3 * nv], dtype=float).reshape(nv, 3)
+    F = np.array(toks[4 + 3 * nv:4 + 3 * nv + 4 * nf], dtype=int).reshape(nf, 4)[:, 1:]
+    return V, F
+
+
+def subdivide(V, F):
+    """Midpoint (1-to-4) subdivision, new vertices on the flat triangles."""
+    E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    uniq, inv = np.unique(E, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    mid = len(V) + np.arange(len(uniq))
+    Vn = np.vstack([V, 0.5 * (V[uniq[:, 0]] + V[uniq[:, 1]])])
+    nf = len(F)
+    ab, bc, ca = mid[inv[:nf]], mid[inv[nf:2 * nf]], mid[inv[2 * nf:]]
+    a, b, c = F[:, 0], F[:, 1], F[:, 2]
+    Fn = np.vstack([np.stack([a, ab, ca], 1), np.stack([b, bc, ab], 1), np.stack([c, ca, bc], 1), np.stack([ab, bc, ca], 1)])
+    return Vn, Fn
+
+
+def write_off(path, V, F):
+    with open(path, "w") as f:
+        f.write(f"OFF\n{len(V)} {len(F)} 0\n")
+        np.savetxt(f, V, fmt="%.17g")
+        np.savetxt(f, np.hstack([np.full((len(F), 1), 3), F]), fmt="%d")
+
+
+def run(cmd):
+    t = time.time()
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _, status, ru = os.wait4(p.pid, 0)
+    out, err = p.stdout.read(), p.stderr.read()
+    if status != 0:
+        raise RuntimeError(f"{cmd} failed: {err}")
+    return out, err, time.time() - t, ru.ru_maxrss / 1024.0
+
+
+def main():
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    quick = "--quick" in sys.argv
+    data = args[0] if args else os.environ.get("DUOFM_DATA", os.path.join(ROOT, "..", "shared", "data"))
+    tmp = tempfile.mkdtemp()
+    faust = os.path.join(data, "FAUST_r", "shapes_train", "tr_reg_000.off")
+    arma = os.path.join(data, "robustness", "libigl_tutorial", "armadillo.obj")
+    meshes = [("FAUST_r tr_reg_000", faust)]
+    if not quick:
+        V, F = subdivide(*read_mesh(faust))
+        write_off(os.path.join(tmp, "faust_x4.off"), V, F)
+        meshes.append(("FAUST_r subdivided", os.path.join(tmp, "faust_x4.off")))
+    meshes.append(("armadillo", arma))
+    if not quick:
+        V, F = subdivide(*read_mesh(arma))
+        write_off(os.path.join(tmp, "arma_x4.off"), V, F)
+        meshes.append(("armadillo subdivided", os.path.join(tmp, "arma_x4.off")))
+    child = os.path.join(tmp, "scipy_child.py")
+    open(child, "w").write(SCIPY_CHILD)
+    rows = []
+    for label, path in meshes:
+        npz = os.path.join(tmp, "out.npz")
+        _, err, wall, mem = run([DUOFM, "spectrum", path, "--k", "128", "--kq", "20", "--no-normalize", "--out", npz])
+        m = re.search(r"(\d+) vertices.*total ([\d.]+) s: read\+operators ([\d.]+) s, spectrum ([\d.]+) s, connection spectrum ([\d.]+) s", err)
+        n, total, ops, real, cplx = int(m.group(1)), *map(float, m.groups()[1:])
+        out, _, _, smem = run([sys.executable, child, npz, "eigsh"])
+        st = float(out.strip())
+        _, _, _, base = run([sys.executable, child, npz, "baseline"])
+        rows.append((label, n, ops, real, cplx, total, mem, st, smem, base))
+        print(f"{label}: n={n} ours total {total:.3f}s (ops {ops:.3f}, real {real:.3f}, complex {cplx:.3f}), peak {mem:.0f} MB | scipy eigsh {st:.3f}s, peak {smem:.0f} MB (baseline {base:.0f} MB)", flush=True)
+    print()
+    print("| mesh | vertices | ours: operators | ours: 128 real | ours: 20 complex | ours: total | ours: peak MB | scipy eigsh 128 real | scipy peak MB (baseline) | scipy / ours total | scipy / ours real |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for label, n, ops, real, cplx, total, mem, st, smem, base in rows:
+        print(f"| {label} | {n} | {ops:.3f} s | {real:.3f} s | {cplx:.3f} s | {total:.3f} s | {mem:.0f} | {st:.3f} s | {smem:.0f} ({base:.0f}) | {st / total:.2f}× | {st / real:.2f}× |")
+
+
+if __name__ == "__main__":
+    main()
