@@ -38,7 +38,25 @@ def check(path):
     F = z["frames"]
     eye = np.einsum("nij,nkj->nik", F, F)
     assert abs(eye - np.eye(3)[None]).max() < 1e-5
-    print(f"{path}: ok (n={n}, nnz(L)={L.nnz}, nnz(Lconn)={Lc.nnz})")
+    extra = ""
+    if "evals" in z:
+        ev, Phi, m = z["evals"], z["evecs"], z["mass"]
+        k = len(ev)
+        assert Phi.shape == (n, k) and np.all(np.diff(ev) >= 0) and ev[0] >= 0
+        G = Phi.T @ (m[:, None] * Phi)
+        assert abs(G - np.eye(k)).max() < 1e-10, "evecs M-orthonormal"
+        R = (L + 1e-8 * sp.identity(n)) @ Phi - (m[:, None] * Phi) * ev[None, :]
+        floor = 1e-3 * ev.max()
+        res = np.linalg.norm(R, axis=0) / (np.linalg.norm(m[:, None] * Phi, axis=0) * np.maximum(ev, floor))
+        assert res.max() < 1e-8, f"residual {res.max()}"
+        extra += f", {k} eigenpairs (residual {res.max():.1e})"
+    if "cevals" in z:
+        cv, Psi, mv = z["cevals"], z["cevecs"], z["mass_voronoi"]
+        assert Psi.dtype == np.complex128 and Psi.shape == (n, len(cv))
+        G = Psi.conj().T @ (mv[:, None] * Psi)
+        assert abs(G - np.eye(len(cv))).max() < 1e-10, "cevecs M-orthonormal"
+        extra += f", {len(cv)} complex eigenpairs"
+    print(f"{path}: ok (n={n}, nnz(L)={L.nnz}, nnz(Lconn)={Lc.nnz}{extra})")
 
 
 if __name__ == "__main__":

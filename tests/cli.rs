@@ -204,3 +204,58 @@ fn bad_input_exits_2_with_one_line() {
         }
     }
 }
+
+#[test]
+fn spectrum_npz_has_eigenpairs() {
+    let mesh = tmp("demo_spec.off");
+    demo(&mesh);
+    let out = tmp("demo_spec.npz");
+    let o = duofm(&[
+        "spectrum",
+        mesh.to_str().unwrap(),
+        "--k",
+        "30",
+        "--kq",
+        "10",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let arrays: std::collections::HashMap<_, _> = read_npz(&std::fs::read(&out).unwrap())
+        .unwrap()
+        .into_iter()
+        .collect();
+    let n = 162;
+    assert_eq!(arrays["evals"].shape, vec![30]);
+    assert_eq!(arrays["evecs"].shape, vec![n, 30]);
+    assert_eq!(arrays["cevals"].shape, vec![10]);
+    assert_eq!(arrays["cevecs"].shape, vec![n, 10]);
+    assert!(matches!(
+        arrays["cevecs"].data,
+        duofm_kernel::io::npy::NpyData::C128(_)
+    ));
+    let ev = arrays["evals"].to_f64().unwrap();
+    assert!(ev.windows(2).all(|w| w[0] <= w[1]) && ev[0] >= 0.0);
+    // Φᵀ M Φ = I.
+    let phi = arrays["evecs"].to_f64().unwrap();
+    let m = arrays["mass"].to_f64().unwrap();
+    for a in 0..30 {
+        for b in 0..30 {
+            let s: f64 = (0..n)
+                .map(|i| phi[i * 30 + a] * m[i] * phi[i * 30 + b])
+                .sum();
+            assert!((s - if a == b { 1.0 } else { 0.0 }).abs() < 1e-10);
+        }
+    }
+    // The operators are in the same file.
+    assert!(arrays.contains_key("L_data") && arrays.contains_key("gradC_data"));
+    let bad = duofm(&[
+        "spectrum",
+        mesh.to_str().unwrap(),
+        "--k",
+        "999",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(bad.status.success(), "k larger than n is capped at n");
+}

@@ -31,6 +31,15 @@ pub trait LinOp<T: Scalar> {
     fn apply(&self, x: &[T], y: &mut [T], b: usize, work: &mut [T]) -> Result<()>;
 }
 
+/// Which end of the spectrum of `OP` is wanted.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Which {
+    /// The largest eigenvalues `θ` (shift below the spectrum: the `λ` just above `σ`).
+    LargestAlgebraic,
+    /// The largest `|θ|` (shift inside the spectrum: the `λ` nearest `σ` on both sides).
+    LargestMagnitude,
+}
+
 /// Parameters of [`lanczos_largest`].
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct LanczosParams {
@@ -47,6 +56,8 @@ pub struct LanczosParams {
     pub seed: u64,
     /// Largest number of deflation vectors that will be passed (sizes the workspace).
     pub max_deflate: usize,
+    /// Which eigenvalues of `OP` are wanted.
+    pub which: Which,
 }
 
 impl Default for LanczosParams {
@@ -58,6 +69,7 @@ impl Default for LanczosParams {
             max_restarts: 200,
             seed: 0x5eed,
             max_deflate: 0,
+            which: Which::LargestAlgebraic,
         }
     }
 }
@@ -110,8 +122,7 @@ fn dims<T: Scalar>(n: usize, k: usize, p: &LanczosParams) -> Result<Dims> {
     Ok(Dims { n, m, b })
 }
 
-/// Rows processed together in the blocked kernels.
-const CHUNK: usize = 256;
+use super::kernels::{combine, project, subtract, CHUNK};
 
 /// Workspace `(scalars, reals)` needed by [`lanczos_largest`] for dimension `n`, `k`
 /// eigenpairs and an operator needing `op_work(b)` scalars.
@@ -146,57 +157,6 @@ impl SplitMix {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^= z >> 31;
         (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
-}
-
-/// `h[i*b + c] = Σ_r conj(V[i][r]) · mw[c][r]` for `i < p`.
-fn project<T: Scalar<Real = f64>>(v: &[T], n: usize, p: usize, mw: &[T], b: usize, h: &mut [T]) {
-    h[..p * b].fill(T::ZERO);
-    let mut r0 = 0;
-    while r0 < n {
-        let r1 = (r0 + CHUNK).min(n);
-        for i in 0..p {
-            let vi = &v[i * n + r0..i * n + r1];
-            for c in 0..b {
-                let w = &mw[c * n + r0..c * n + r1];
-                let mut acc = [T::ZERO; 4];
-                let mut q = 0;
-                while q + 4 <= vi.len() {
-                    for t in 0..4 {
-                        acc[t] += vi[q + t].conj() * w[q + t];
-                    }
-                    q += 4;
-                }
-                while q < vi.len() {
-                    acc[0] += vi[q].conj() * w[q];
-                    q += 1;
-                }
-                h[i * b + c] += (acc[0] + acc[1]) + (acc[2] + acc[3]);
-            }
-        }
-        r0 = r1;
-    }
-}
-
-/// `w[c] -= Σ_i V[i] h[i*b + c]`.
-fn subtract<T: Scalar<Real = f64>>(v: &[T], n: usize, p: usize, h: &[T], b: usize, w: &mut [T]) {
-    let mut r0 = 0;
-    while r0 < n {
-        let r1 = (r0 + CHUNK).min(n);
-        for c in 0..b {
-            let wc = &mut w[c * n + r0..c * n + r1];
-            for i in 0..p {
-                let coef = h[i * b + c];
-                if coef == T::ZERO {
-                    continue;
-                }
-                let vi = &v[i * n + r0..i * n + r1];
-                for (x, &y) in wc.iter_mut().zip(vi) {
-                    *x -= y * coef;
-                }
-            }
-        }
-        r0 = r1;
     }
 }
 
@@ -346,7 +306,8 @@ fn orthonormalize<T: Scalar<Real = f64>>(
     Ok(())
 }
 
-/// The `k` largest eigenvalues `θ` (descending, into `theta`) and `M`-orthonormal
+/// The `k` largest eigenvalues `θ` (descending by value, or by magnitude with
+/// [`Which::LargestMagnitude`], into `theta`) and `M`-orthonormal
 /// eigenvectors (column-major `n × k`, into `vecs`) of `op`, self-adjoint in the
 /// `M`-inner product with diagonal `mass`. `work`/`rwork` must hold at least what
 /// [`lanczos_req`] returns. Never allocates.
@@ -471,10 +432,25 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
             }
         }
         sym_eig(s, m, d, e)?;
-        // Descending order of Ritz values: index q ↦ column m-1-q.
+        // Wanted order of the Ritz values: q ↦ column order[q].
+        for q in 0..m {
+            order[q] = (m - 1 - q) as f64;
+        }
+        if params.which == Which::LargestMagnitude {
+            // Insertion sort by |θ| descending (m is small; no allocation).
+            for q in 1..m {
+                let x = order[q];
+                let mut p = q;
+                while p > 0 && libm::fabs(d[order[p - 1] as usize]) < libm::fabs(d[x as usize]) {
+                    order[p] = order[p - 1];
+                    p -= 1;
+                }
+                order[p] = x;
+            }
+        }
         let mut nconv = 0;
         for q in 0..m {
-            let col = m - 1 - q;
+            let col = order[q] as usize;
             let mut acc = 0.0;
             for row in 0..b {
                 let mut x = 0.0;
@@ -484,24 +460,31 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
                 acc += x * x;
             }
             res[q] = libm::sqrt(acc);
-            order[q] = col as f64;
             if q < k && res[q] <= params.tol * libm::fabs(d[col]) {
                 nconv += 1;
             }
         }
         if nconv >= k || m == n {
             for q in 0..k {
-                let col = m - 1 - q;
-                theta[q] = d[col];
-                let out = &mut vecs[q * n..(q + 1) * n];
-                out.fill(T::ZERO);
-                for i in 0..m {
-                    let c = T::from_real(s[i * m + col]);
-                    let vi = &v[i * n..(i + 1) * n];
-                    for (o, &x) in out.iter_mut().zip(vi) {
-                        *o += x * c;
-                    }
-                }
+                theta[q] = d[order[q] as usize];
+            }
+            let mut r0 = 0;
+            while r0 < n {
+                let r1 = (r0 + CHUNK).min(n);
+                combine(
+                    v,
+                    n,
+                    m,
+                    s,
+                    m,
+                    k,
+                    &|q| order[q] as usize,
+                    &mut vecs[r0..],
+                    n,
+                    r0,
+                    r1,
+                );
+                r0 = r1;
             }
             info.restarts = restarts;
             return Ok(info);
@@ -526,18 +509,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
         while r0 < n {
             let r1 = (r0 + CHUNK).min(n);
             let rows = r1 - r0;
-            for q in 0..l {
-                let col = m - 1 - q;
-                let dst = &mut rot[q * rows..(q + 1) * rows];
-                dst.fill(T::ZERO);
-                for i in 0..m {
-                    let c = T::from_real(s[i * m + col]);
-                    let vi = &v[i * n + r0..i * n + r1];
-                    for (o, &x) in dst.iter_mut().zip(vi) {
-                        *o += x * c;
-                    }
-                }
-            }
+            combine(v, n, m, s, m, l, &|q| order[q] as usize, rot, rows, r0, r1);
             for q in 0..l {
                 v[q * n + r0..q * n + r1].copy_from_slice(&rot[q * rows..(q + 1) * rows]);
             }
@@ -547,7 +519,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
         v.copy_within(m * n..(m + b) * n, l * n);
         t.fill(0.0);
         for q in 0..l {
-            t[q * m + q] = d[m - 1 - q];
+            t[q * m + q] = d[order[q] as usize];
         }
         j = l;
     }

@@ -14,6 +14,7 @@ pub mod lanczos;
 pub mod shift_invert;
 pub mod spectrum;
 
-pub use lanczos::{lanczos_largest, lanczos_req, LanczosInfo, LanczosParams, LinOp};
+pub use lanczos::{lanczos_largest, lanczos_req, LanczosInfo, LanczosParams, LinOp, Which};
 pub use shift_invert::ShiftInvert;
 pub use spectrum::{accuracy, generalized_smallest, EigenPairs, SpectrumParams};
+pub(crate) mod kernels;

@@ -151,6 +151,17 @@ fn factor_at<T: Scalar<Real = f64>>(
     c: f64,
     eps: f64,
 ) -> Result<(ShiftInvert<T>, usize)> {
+    factor_near(sym, a, mass, c, eps).map(|(op, neg, _)| (op, neg))
+}
+
+/// [`factor_at`] that also returns the shift actually used (nudged off an eigenvalue).
+fn factor_near<T: Scalar<Real = f64>>(
+    sym: &LdltSymbolic,
+    a: &Csr<T>,
+    mass: &[f64],
+    c: f64,
+    eps: f64,
+) -> Result<(ShiftInvert<T>, usize, f64)> {
     let mut shift = c;
     let mut last = Error::SingularPivot { pivot: 0 };
     // A shift exactly on an eigenvalue gives a zero pivot: nudge it.
@@ -158,11 +169,11 @@ fn factor_at<T: Scalar<Real = f64>>(
         match ShiftInvert::new(sym.clone(), a, mass, shift, eps) {
             Ok(op) => {
                 let neg = op.factor().negative_pivots();
-                return Ok((op, neg));
+                return Ok((op, neg, shift));
             }
             Err(e) => {
                 last = e;
-                shift = c + libm::fabs(c).max(1e-12) * 1e-7 * (t + 1) as f64;
+                shift = c + libm::fabs(c).max(1e-9) * 1e-7 * (t + 1) as f64;
             }
         }
     }
@@ -241,6 +252,85 @@ fn complete_by_inertia<T: Scalar<Real = f64>>(
     Ok((values, vecs, restarts))
 }
 
+/// Sorts `values` (column-major `vecs`) ascending, keeping the `k` of least magnitude
+/// first when `nearest_zero`.
+fn finish<T: Scalar<Real = f64>>(
+    values: Vec<f64>,
+    vecs: Vec<T>,
+    n: usize,
+    k: usize,
+    nearest_zero: bool,
+    restarts: usize,
+    eps: f64,
+) -> Result<(Vec<f64>, Vec<T>, usize, f64)> {
+    let mut idx: Vec<usize> = (0..values.len()).collect();
+    let cmp = |x: f64, y: f64| x.partial_cmp(&y).unwrap_or(core::cmp::Ordering::Equal);
+    if nearest_zero {
+        idx.sort_by(|&x, &y| cmp(libm::fabs(values[x]), libm::fabs(values[y])));
+        idx.truncate(k);
+    }
+    idx.sort_by(|&x, &y| cmp(values[x], values[y]));
+    idx.truncate(k);
+    if idx.len() < k {
+        return Err(Error::NoConvergence {
+            wanted: k,
+            converged: idx.len(),
+            iterations: restarts,
+        });
+    }
+    let mut out = alloc::vec![T::ZERO; n * k];
+    for (c, &q) in idx.iter().enumerate() {
+        out[c * n..(c + 1) * n].copy_from_slice(&vecs[q * n..(q + 1) * n]);
+    }
+    let values: Vec<f64> = idx.iter().map(|&q| values[q]).collect();
+    if values.iter().any(|v| !v.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "eigenvalues",
+        });
+    }
+    Ok((values, out, restarts, eps))
+}
+
+/// The `k` eigenpairs nearest 0 of an indefinite `(A + εI, M)`: shift-invert at (about) 0
+/// with the largest `|θ|`, then an inertia check that no eigenvalue of magnitude below the
+/// largest found was missed (missing ones are computed deflated, up to 4 rounds).
+fn solve_nearest_zero<T: Scalar<Real = f64>>(
+    sym: &LdltSymbolic,
+    a: &Csr<T>,
+    mass: &[f64],
+    k: usize,
+    eps: f64,
+    scale: f64,
+    p: &SpectrumParams,
+) -> Result<(Vec<f64>, Vec<T>, usize)> {
+    let n = mass.len();
+    let (op, _, sigma) = factor_near(sym, a, mass, 0.0, eps)?;
+    let mut lp = p.lanczos;
+    lp.which = super::lanczos::Which::LargestMagnitude;
+    lp.block = 1;
+    let (theta, mut vecs, mut restarts) = run_lanczos(&op, mass, k, &lp, &[])?;
+    let mut values: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
+    for _round in 0..4 {
+        let r =
+            values.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v))) * (1.0 + 1e-9) + 1e-12 * scale;
+        let (_, below_hi) = factor_at(sym, a, mass, r, eps)?;
+        let (_, below_lo) = factor_at(sym, a, mass, -r, eps)?;
+        let inside = below_hi.saturating_sub(below_lo);
+        let have = values.iter().filter(|v| libm::fabs(**v) < r).count();
+        if inside <= have || values.len() >= n {
+            break;
+        }
+        let missing = (inside - have).min(n - values.len());
+        let (theta, v, rr) = run_lanczos(&op, mass, missing, &lp, &vecs)?;
+        restarts += rr;
+        for (q, &t) in theta.iter().enumerate() {
+            values.push(sigma + 1.0 / t);
+            vecs.extend_from_slice(&v[q * n..(q + 1) * n]);
+        }
+    }
+    Ok((values, vecs, restarts))
+}
+
 /// Solves one connected matrix with the retry policy; returns ascending eigenvalues and
 /// column-major vectors.
 fn solve_connected<T: Scalar<Real = f64>>(
@@ -273,14 +363,14 @@ fn solve_connected<T: Scalar<Real = f64>>(
     }
     let mut eps = p.diag_eps;
     let mut sigma = p.sigma.unwrap_or(-0.3 * (k as f64 / n as f64) * scale);
-    // With `nearest_zero`, negative eigenvalues (an indefinite A) compete with the
-    // positive ones: compute the `k + ν` smallest (ν = #λ < 0, from the inertia at 0) and
-    // keep the k of least magnitude.
-    let mut want = k;
-    if p.nearest_zero {
-        if let Ok((_, nu)) = factor_at(&sym, a, mass, 0.0, eps) {
-            want = (k + nu).min(n);
-        }
+    let want = k;
+    // An indefinite A with `nearest_zero`: shift-invert at 0 itself (an indefinite LDLᴴ)
+    // and take the largest |θ|, as SciPy's `sigma=0, which='LM'` does.
+    let indefinite =
+        p.nearest_zero && matches!(factor_at(&sym, a, mass, 0.0, eps), Ok((_, nu)) if nu > 0);
+    if indefinite {
+        let (values, vecs, r) = solve_nearest_zero(&sym, a, mass, k, eps, scale, p)?;
+        return finish(values, vecs, n, k, true, r, eps);
     }
     let mut last_err = Error::NoConvergence {
         wanted: k,
@@ -293,34 +383,7 @@ fn solve_connected<T: Scalar<Real = f64>>(
         match solve_once(&sym, a, mass, want, eps, sigma, p)
             .and_then(|found| complete_by_inertia(&sym, a, mass, want, eps, sigma, found, p))
         {
-            Ok((values, vecs, r)) => {
-                let mut idx: Vec<usize> = (0..values.len()).collect();
-                if p.nearest_zero {
-                    idx.sort_by(|&x, &y| {
-                        libm::fabs(values[x])
-                            .partial_cmp(&libm::fabs(values[y]))
-                            .unwrap_or(core::cmp::Ordering::Equal)
-                    });
-                    idx.truncate(k);
-                }
-                idx.sort_by(|&x, &y| {
-                    values[x]
-                        .partial_cmp(&values[y])
-                        .unwrap_or(core::cmp::Ordering::Equal)
-                });
-                idx.truncate(k);
-                let mut out = alloc::vec![T::ZERO; n * k];
-                for (c, &q) in idx.iter().enumerate() {
-                    out[c * n..(c + 1) * n].copy_from_slice(&vecs[q * n..(q + 1) * n]);
-                }
-                let values: Vec<f64> = idx.iter().map(|&q| values[q]).collect();
-                if values.iter().any(|v| !v.is_finite()) {
-                    return Err(Error::NonFiniteResult {
-                        what: "eigenvalues",
-                    });
-                }
-                return Ok((values, out, r, eps));
-            }
+            Ok((values, vecs, r)) => return finish(values, vecs, n, k, p.nearest_zero, r, eps),
             Err(e) => {
                 if matches!(
                     e,
@@ -342,7 +405,7 @@ fn solve_connected<T: Scalar<Real = f64>>(
                             _ => hi = mid,
                         }
                     }
-                    sigma = lo - 0.05 * libm::fabs(hi - lo);
+                    sigma = lo - 0.3 * (k as f64 / n as f64) * scale;
                     last_err = e;
                     continue;
                 }

@@ -67,17 +67,22 @@ impl<'a> Iterator for Lines<'a> {
                 Some(k) => &l[..k],
                 None => l,
             };
-            if l.iter().any(|c| !c.is_ascii_whitespace()) {
+            if l.iter().any(|&c| !is_sep(c)) {
                 return Some((n, l));
             }
         }
     }
 }
 
-/// ASCII-whitespace separated tokens of a line.
+/// Token separators: ASCII whitespace, vertical tab and NUL.
+#[inline]
+pub(crate) fn is_sep(c: u8) -> bool {
+    c.is_ascii_whitespace() || c == 0 || c == 0x0b
+}
+
+/// Separator-delimited tokens of a line (see [`is_sep`]).
 pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
-    line.split(|c| c.is_ascii_whitespace() || *c == 0)
-        .filter(|t| !t.is_empty())
+    line.split(|&c| is_sep(c)).filter(|t| !t.is_empty())
 }
 
 pub(crate) fn err(format: Format, line: usize, kind: ParseErrorKind) -> Error {

@@ -22,7 +22,7 @@ pub fn read_off(bytes: &[u8], limits: &ReadLimits) -> Result<ReadMesh> {
         .next()
         .ok_or(err(F, 1, ParseErrorKind::UnexpectedEof))?;
     let mut toks: Vec<&[u8]> = tokens(first).collect();
-    if toks[0].ends_with(b"OFF") {
+    if toks.first().is_some_and(|t| t.ends_with(b"OFF")) {
         if toks[0].len() > 6 {
             return Err(err(F, ln, ParseErrorKind::BadHeader));
         }

@@ -151,3 +151,15 @@ fn sniffing() {
         Err(Error::UnknownFormat)
     );
 }
+
+/// Regression (found by `cargo fuzz run read_mesh`): a first line made only of NUL or
+/// vertical-tab bytes passed the blank-line filter but had no token.
+#[test]
+fn separator_only_lines_are_errors_not_panics() {
+    for src in [&b"\0\n"[..], b"\x0b\x0b\n3 1 0\n", b"\0OFF\n"] {
+        assert!(read_off(src, &lim()).is_err());
+        let _ = read_obj(src, &lim());
+        let _ = read_ply(src, &lim());
+        let _ = read_stl(src, &lim());
+    }
+}
