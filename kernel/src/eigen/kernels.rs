@@ -85,6 +85,7 @@ fn subtract_impl<T: Scalar<Real = f64>>(
 /// `out[q*out_ld..]` (for the chunk) `= Σ_i V[i][chunk] · s[i*ld + col_of(q)]`, four outputs
 /// at a time so that each `V` chunk is read once per four.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn combine_impl<T: Scalar<Real = f64>, F: Fn(usize) -> usize>(
     v: &[T],
     n: usize,
