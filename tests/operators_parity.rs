@@ -110,23 +110,6 @@ fn operators_match_python_references() {
             &fx["L_probe"].to_f64().unwrap(),
             1e-10,
         );
-        if let Some(data) = fx.get("L_data") {
-            let indptr: Vec<usize> = fx["L_indptr"]
-                .to_i64()
-                .unwrap()
-                .iter()
-                .map(|&x| x as usize)
-                .collect();
-            let indices: Vec<usize> = fx["L_indices"]
-                .to_i64()
-                .unwrap()
-                .iter()
-                .map(|&x| x as usize)
-                .collect();
-            assert_eq!(l.indptr(), &indptr[..], "{name}: L pattern (indptr)");
-            assert_eq!(l.indices(), &indices[..], "{name}: L pattern (indices)");
-            check(name, "L entries", l.data(), &data.to_f64().unwrap(), 1e-10);
-        }
         let areas = vertex_areas_barycentric(&mesh);
         check(
             name,

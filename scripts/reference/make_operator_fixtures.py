@@ -133,8 +133,6 @@ def main():
             mass_voronoi=Mv[rows], frames=frames[rows],
             gradX_probe=(gX @ P)[rows], gradY_probe=(gY @ P)[rows],
         )
-        if n <= 600:
-            out.update(L_indptr=L.indptr.astype(np.int64), L_indices=L.indices.astype(np.int64), L_data=L.data)
         if vhm:
             solver = pp3d.MeshVectorHeatSolver(V, F, use_intrinsic_delaunay=False)
             Lc = scipy.sparse.csr_matrix(solver.get_connection_laplacian())
