@@ -217,6 +217,9 @@ impl NpyArray {
             .iter()
             .try_fold(1usize, |a, &d| a.checked_mul(d))
             .ok_or(e(ParseErrorKind::Invalid("shape overflows")))?;
+        if descr.len() < 2 || !descr.is_char_boundary(1) {
+            return Err(e(ParseErrorKind::BadHeader));
+        }
         let (order, ty) = descr.split_at(1);
         let big = match order {
             "<" | "|" | "=" => false,

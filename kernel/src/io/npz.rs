@@ -288,6 +288,16 @@ mod tests {
         assert!(read_npz(&bytes[..bytes.len() - 5]).is_err());
     }
 
+    /// Regression (found by `cargo fuzz run read_npz`): an empty `descr` string.
+    #[test]
+    fn empty_descr_is_an_error() {
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        let h = b"{'descr':'', 'fortran_order': False, 'shape': (0,), }\n";
+        b.extend_from_slice(&(h.len() as u16).to_le_bytes());
+        b.extend_from_slice(h);
+        assert!(NpyArray::from_bytes(&b).is_err());
+    }
+
     #[test]
     fn header_is_64_aligned() {
         let a = NpyArray::new(alloc::vec![5], NpyData::F32(alloc::vec![0.0; 5])).unwrap();
