@@ -45,13 +45,19 @@ fuzz_target!(|inp: Input| {
     if inp.complex {
         let a = tc.into_csr();
         if let Ok(e) = generalized_smallest(&a, &mass, &SpectrumParams::connection(k)) {
-            let (res, _) = accuracy(&a, 0.0, &mass, &e);
-            assert!(res < 1e-6, "residual {res}");
+            assert!(e.values.iter().all(|v| v.is_finite()));
+            // A zero matrix has an all-zero spectrum, where a relative residual means nothing.
+            if a.data().iter().any(|z| z.norm() > 0.0) {
+                let (res, orth) = accuracy(&a, 0.0, &mass, &e);
+                assert!(res < 1e-6 && orth < 1e-8, "residual {res}, orthonormality {orth}");
+            }
         }
     } else {
         let a = tr.into_csr();
         if let Ok(e) = generalized_smallest(&a, &mass, &SpectrumParams::diffusionnet(k)) {
             assert!(e.values.iter().all(|v| v.is_finite()));
+            let (res, orth) = accuracy(&a, 1e-8, &mass, &e);
+            assert!(res < 1e-6 && orth < 1e-8, "residual {res}, orthonormality {orth}");
         }
     }
 });

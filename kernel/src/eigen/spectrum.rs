@@ -553,7 +553,8 @@ pub fn residuals<T: Scalar<Real = f64>>(
     (res, worst_orth)
 }
 
-/// `(max residual, max |ΦᴴMΦ − I|)` with [`residuals`] and a floor of `1e-3·max|λ|`
+/// `(max residual, max |ΦᴴMΦ − I|)` with [`residuals`] and a floor of
+/// `max(1e-3·max|λ|, 1e-10·max_i A_ii/m_i)`
 /// (eigenvalues below that are measured against the floor rather than themselves).
 pub fn accuracy<T: Scalar<Real = f64>>(
     a: &Csr<T>,
@@ -565,7 +566,11 @@ pub fn accuracy<T: Scalar<Real = f64>>(
         .values
         .iter()
         .fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
-    let (r, o) = residuals(a, diag_eps, mass, pairs, 1e-3 * lmax);
+    // Spectral scale of the matrix, so that an all-zero spectrum is measured sensibly.
+    let rho = (0..pairs.n)
+        .map(|i| libm::fabs(a.get(i, i).map(|x| x.re()).unwrap_or(0.0) + diag_eps) / mass[i])
+        .fold(0.0f64, f64::max);
+    let (r, o) = residuals(a, diag_eps, mass, pairs, (1e-3 * lmax).max(1e-10 * rho));
     (r.iter().fold(0.0f64, |m, &x| m.max(x)), o)
 }
 
