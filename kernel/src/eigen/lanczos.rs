@@ -139,7 +139,7 @@ pub fn lanczos_req<T: Scalar>(
         + (m + b).max(p.max_deflate) * b // H
         + CHUNK * m          // rotation scratch
         + op_work;
-    let reals = 2 * m * m + 4 * m + b * b;
+    let reals = 2 * m * m + 4 * m + b * b + b;
     Ok((scalars, reals))
 }
 
@@ -199,13 +199,16 @@ fn orthonormalize<T: Scalar<Real = f64>>(
     let nd = defl.len() / n.max(1);
     // DGKS: the second Gram–Schmidt pass runs only when the first removed more than
     // 1 − 1/√2 of some column's norm (Daniel, Gragg, Kaufman & Stewart 1976).
+    // r holds R (b × b) followed by the incoming norms (b), the reference for both the
+    // DGKS test and breakdown detection.
+    let (r, norm0) = r.split_at_mut(b * b);
     for c in 0..b {
-        r[c] = m_norm(&w[c * n..(c + 1) * n], mass);
+        norm0[c] = m_norm(&w[c * n..(c + 1) * n], mass);
     }
     for pass in 0..2 {
         if pass == 1 {
             let keep = (0..b).all(|c| {
-                m_norm(&w[c * n..(c + 1) * n], mass) > core::f64::consts::FRAC_1_SQRT_2 * r[c]
+                m_norm(&w[c * n..(c + 1) * n], mass) > core::f64::consts::FRAC_1_SQRT_2 * norm0[c]
             });
             if keep {
                 break;
@@ -227,7 +230,7 @@ fn orthonormalize<T: Scalar<Real = f64>>(
     }
     r[..b * b].fill(0.0);
     for c in 0..b {
-        let before = m_norm(&w[c * n..(c + 1) * n], mass);
+        let before = norm0[c];
         // Against the earlier columns of this block, twice.
         for _pass in 0..2 {
             for c2 in 0..c {
@@ -366,7 +369,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     let (e, rr) = split(rr, m);
     let (res, rr) = split(rr, m);
     let (order, rr) = split(rr, m);
-    let (r, _) = split(rr, b * b);
+    let (r, _) = split(rr, b * b + b);
 
     let mut rng = SplitMix(params.seed);
     let mut info = LanczosInfo {

@@ -166,3 +166,29 @@ fn tiny_and_invalid_inputs() {
         "{r:?}"
     );
 }
+
+/// Regression (found by `cargo fuzz run spectrum`): a component whose matrix is a multiple
+/// of the mass (one eigenvalue of full multiplicity), with explicit zero couplings.
+#[test]
+fn fully_degenerate_components() {
+    use crate::sparse::Triplets;
+    for n in [2usize, 3, 7, 19] {
+        let mut t = Triplets::new(n, n);
+        for i in 0..n {
+            t.push(i, i, 0.0);
+        }
+        t.push(n - 1, 0, 0.0);
+        t.push(0, n - 1, 0.0);
+        let a = t.into_csr();
+        let m = alloc::vec![1.0625; n];
+        for k in [1usize, n.min(3)] {
+            let e = generalized_smallest(&a, &m, &SpectrumParams::diffusionnet(k)).unwrap();
+            let (res, orth) = accuracy(&a, 1e-8, &m, &e);
+            assert!(
+                res < 1e-8 && orth < 1e-10,
+                "n={n} k={k}: residual {res:e} orth {orth:e} {:?}",
+                e.values
+            );
+        }
+    }
+}
