@@ -1,6 +1,8 @@
 //! Dense kernels of the Lanczos iteration on column-major blocks of vectors, processed in
-//! row chunks that stay in cache, with a runtime-selected AVX2 build on x86-64 (std
-//! feature) and the portable build everywhere else.
+//! row chunks that stay in cache. On x86-64 with the `std` feature the CPU is queried at
+//! run time: real `f64` blocks use explicit AVX2+FMA kernels (four vectors per pass over a
+//! basis column), complex ones the portable code compiled for AVX2; everything else (and
+//! `no_std`) uses the portable code.
 //!
 //! - [`project`]: `H = Vᴴ X` (`p × b`), `p` basis columns against `b` vectors;
 //! - [`subtract`]: `X ← X − V H`;
@@ -184,6 +186,209 @@ mod avx2 {
     }
 }
 
+/// Reinterprets real-`f64` slices (the only `Scalar<Real = f64>` that is not complex).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+fn as_f64<T: Scalar<Real = f64>>(x: &[T]) -> Option<&[f64]> {
+    if core::any::TypeId::of::<T>() == core::any::TypeId::of::<f64>() {
+        // SAFETY: T is f64.
+        Some(unsafe { core::slice::from_raw_parts(x.as_ptr() as *const f64, x.len()) })
+    } else {
+        None
+    }
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+fn as_f64_mut<T: Scalar<Real = f64>>(x: &mut [T]) -> Option<&mut [f64]> {
+    if core::any::TypeId::of::<T>() == core::any::TypeId::of::<f64>() {
+        // SAFETY: T is f64.
+        Some(unsafe { core::slice::from_raw_parts_mut(x.as_mut_ptr() as *mut f64, x.len()) })
+    } else {
+        None
+    }
+}
+
+/// Explicit AVX2 + FMA kernels for real `f64` blocks.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+mod fma {
+    use super::CHUNK;
+    use core::arch::x86_64::*;
+
+    pub(super) fn available() -> bool {
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    }
+
+    #[inline(always)]
+    unsafe fn hsum(v: __m256d) -> f64 {
+        let lo = _mm256_castpd256_pd128(v);
+        let hi = _mm256_extractf128_pd(v, 1);
+        let s = _mm_add_pd(lo, hi);
+        let t = _mm_unpackhi_pd(s, s);
+        _mm_cvtsd_f64(_mm_add_sd(s, t))
+    }
+
+    /// `out[c] = Σ_r a[r]·x_c[r]` for up to 4 vectors `x_c` of length `len`.
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn dot4(a: *const f64, xs: [*const f64; 4], nx: usize, len: usize, out: &mut [f64; 4]) {
+        unsafe {
+            let mut acc = [_mm256_setzero_pd(); 8];
+            let mut r = 0;
+            while r + 8 <= len {
+                let a0 = _mm256_loadu_pd(a.add(r));
+                let a1 = _mm256_loadu_pd(a.add(r + 4));
+                for c in 0..4 {
+                    if c < nx {
+                        acc[2 * c] = _mm256_fmadd_pd(a0, _mm256_loadu_pd(xs[c].add(r)), acc[2 * c]);
+                        acc[2 * c + 1] =
+                            _mm256_fmadd_pd(a1, _mm256_loadu_pd(xs[c].add(r + 4)), acc[2 * c + 1]);
+                    }
+                }
+                r += 8;
+            }
+            for c in 0..nx {
+                let mut s = hsum(_mm256_add_pd(acc[2 * c], acc[2 * c + 1]));
+                for q in r..len {
+                    s += *a.add(q) * *xs[c].add(q);
+                }
+                out[c] = s;
+            }
+        }
+    }
+
+    /// `y_c[r] += coef[c]·a[r]` for up to 4 vectors `y_c` of length `len`.
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn axpy4(a: *const f64, ys: [*mut f64; 4], coef: [f64; 4], ny: usize, len: usize) {
+        unsafe {
+            let k = [
+                _mm256_set1_pd(coef[0]),
+                _mm256_set1_pd(coef[1]),
+                _mm256_set1_pd(coef[2]),
+                _mm256_set1_pd(coef[3]),
+            ];
+            let mut r = 0;
+            while r + 4 <= len {
+                let av = _mm256_loadu_pd(a.add(r));
+                for c in 0..4 {
+                    if c < ny {
+                        let y = _mm256_loadu_pd(ys[c].add(r));
+                        _mm256_storeu_pd(ys[c].add(r), _mm256_fmadd_pd(av, k[c], y));
+                    }
+                }
+                r += 4;
+            }
+            for q in r..len {
+                for c in 0..ny {
+                    *ys[c].add(q) += coef[c] * *a.add(q);
+                }
+            }
+        }
+    }
+
+    /// `h[i*b + c] = V_iᵀ x_c`.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn project(
+        v: &[f64],
+        n: usize,
+        p: usize,
+        x: &[f64],
+        b: usize,
+        h: &mut [f64],
+    ) {
+        h[..p * b].fill(0.0);
+        let mut r0 = 0;
+        while r0 < n {
+            let len = (n - r0).min(CHUNK);
+            for i in 0..p {
+                let a = v[i * n + r0..].as_ptr();
+                let mut c0 = 0;
+                while c0 < b {
+                    let nx = (b - c0).min(4);
+                    let mut xs = [x.as_ptr(); 4];
+                    for t in 0..nx {
+                        xs[t] = x[(c0 + t) * n + r0..].as_ptr();
+                    }
+                    let mut out = [0.0; 4];
+                    unsafe { dot4(a, xs, nx, len, &mut out) };
+                    for t in 0..nx {
+                        h[i * b + c0 + t] += out[t];
+                    }
+                    c0 += nx;
+                }
+            }
+            r0 += len;
+        }
+    }
+
+    /// `x_c −= Σ_i V_i h[i*b + c]`.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn subtract(
+        v: &[f64],
+        n: usize,
+        p: usize,
+        h: &[f64],
+        b: usize,
+        x: &mut [f64],
+    ) {
+        let mut r0 = 0;
+        while r0 < n {
+            let len = (n - r0).min(CHUNK);
+            for i in 0..p {
+                let a = v[i * n + r0..].as_ptr();
+                let mut c0 = 0;
+                while c0 < b {
+                    let ny = (b - c0).min(4);
+                    let mut ys = [x.as_mut_ptr(); 4];
+                    let mut coef = [0.0; 4];
+                    for t in 0..ny {
+                        ys[t] = x[(c0 + t) * n + r0..].as_mut_ptr();
+                        coef[t] = -h[i * b + c0 + t];
+                    }
+                    unsafe { axpy4(a, ys, coef, ny, len) };
+                    c0 += ny;
+                }
+            }
+            r0 += len;
+        }
+    }
+
+    /// Chunk `[r0, r1)` of `out[q] = Σ_i V_i s[i*ld + col_of(q)]`.
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn combine<F: Fn(usize) -> usize>(
+        v: &[f64],
+        n: usize,
+        m: usize,
+        s: &[f64],
+        ld: usize,
+        ncols: usize,
+        col_of: &F,
+        out: &mut [f64],
+        out_ld: usize,
+        r0: usize,
+        r1: usize,
+    ) {
+        let len = r1 - r0;
+        for q in 0..ncols {
+            out[q * out_ld..q * out_ld + len].fill(0.0);
+        }
+        let mut q0 = 0;
+        while q0 < ncols {
+            let ny = (ncols - q0).min(4);
+            let mut ys = [out.as_mut_ptr(); 4];
+            for t in 0..ny {
+                ys[t] = out[(q0 + t) * out_ld..].as_mut_ptr();
+            }
+            for i in 0..m {
+                let mut coef = [0.0; 4];
+                for t in 0..ny {
+                    coef[t] = s[i * ld + col_of(q0 + t)];
+                }
+                unsafe { axpy4(v[i * n + r0..].as_ptr(), ys, coef, ny, len) };
+            }
+            q0 += ny;
+        }
+    }
+}
+
 /// `h[i*b + c] = Σ_r conj(V[i][r]) · x[c][r]` for `i < p`.
 pub(crate) fn project<T: Scalar<Real = f64>>(
     v: &[T],
@@ -194,9 +399,18 @@ pub(crate) fn project<T: Scalar<Real = f64>>(
     h: &mut [T],
 ) {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if avx2::available() {
-        // SAFETY: the CPU supports AVX2 (checked at run time).
-        return unsafe { avx2::project(v, n, p, x, b, h) };
+    {
+        if fma::available() {
+            if let (Some(vf), Some(xf)) = (as_f64(v), as_f64(x)) {
+                let hf = as_f64_mut(h).expect("same scalar type as v");
+                // SAFETY: AVX2 and FMA are available (checked at run time).
+                return unsafe { fma::project(vf, n, p, xf, b, hf) };
+            }
+        }
+        if avx2::available() {
+            // SAFETY: the CPU supports AVX2 (checked at run time).
+            return unsafe { avx2::project(v, n, p, x, b, h) };
+        }
     }
     project_impl(v, n, p, x, b, h)
 }
@@ -211,9 +425,18 @@ pub(crate) fn subtract<T: Scalar<Real = f64>>(
     x: &mut [T],
 ) {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if avx2::available() {
-        // SAFETY: the CPU supports AVX2 (checked at run time).
-        return unsafe { avx2::subtract(v, n, p, h, b, x) };
+    {
+        if fma::available() {
+            if let (Some(vf), Some(hf)) = (as_f64(v), as_f64(h)) {
+                let xf = as_f64_mut(x).expect("same scalar type as v");
+                // SAFETY: AVX2 and FMA are available (checked at run time).
+                return unsafe { fma::subtract(vf, n, p, hf, b, xf) };
+            }
+        }
+        if avx2::available() {
+            // SAFETY: the CPU supports AVX2 (checked at run time).
+            return unsafe { avx2::subtract(v, n, p, h, b, x) };
+        }
     }
     subtract_impl(v, n, p, h, b, x)
 }
@@ -235,9 +458,18 @@ pub(crate) fn combine<T: Scalar<Real = f64>, F: Fn(usize) -> usize>(
     r1: usize,
 ) {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if avx2::available() {
-        // SAFETY: the CPU supports AVX2 (checked at run time).
-        return unsafe { avx2::combine(v, n, m, s, ld, ncols, col_of, out, out_ld, r0, r1) };
+    {
+        if fma::available() {
+            if let Some(vf) = as_f64(v) {
+                let of = as_f64_mut(out).expect("same scalar type as v");
+                // SAFETY: AVX2 and FMA are available (checked at run time).
+                return unsafe { fma::combine(vf, n, m, s, ld, ncols, col_of, of, out_ld, r0, r1) };
+            }
+        }
+        if avx2::available() {
+            // SAFETY: the CPU supports AVX2 (checked at run time).
+            return unsafe { avx2::combine(v, n, m, s, ld, ncols, col_of, out, out_ld, r0, r1) };
+        }
     }
     combine_impl(v, n, m, s, ld, ncols, col_of, out, out_ld, r0, r1)
 }

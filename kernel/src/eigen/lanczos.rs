@@ -230,6 +230,11 @@ fn orthonormalize<T: Scalar<Real = f64>>(
     }
     r[..b * b].fill(0.0);
     for c in 0..b {
+        if p + c >= n {
+            // The basis already spans the whole space: the new direction is exactly zero.
+            w[c * n..(c + 1) * n].fill(T::ZERO);
+            continue;
+        }
         let before = norm0[c];
         // Against the earlier columns of this block, twice.
         for _pass in 0..2 {
