@@ -364,14 +364,9 @@ fn solve_connected<T: Scalar<Real = f64>>(
     let mut eps = p.diag_eps;
     let mut sigma = p.sigma.unwrap_or(-0.3 * (k as f64 / n as f64) * scale);
     let want = k;
-    // An indefinite A with `nearest_zero`: shift-invert at 0 itself (an indefinite LDLᴴ)
-    // and take the largest |θ|, as SciPy's `sigma=0, which='LM'` does.
-    let indefinite =
-        p.nearest_zero && matches!(factor_at(&sym, a, mass, 0.0, eps), Ok((_, nu)) if nu > 0);
-    if indefinite {
-        let (values, vecs, r) = solve_nearest_zero(&sym, a, mass, k, eps, scale, p)?;
-        return finish(values, vecs, n, k, true, r, eps);
-    }
+    // With `nearest_zero`, an indefinite A (an eigenvalue below σ, or a negative one
+    // found) is solved by shift-invert at 0 itself (an indefinite LDLᴴ) with the largest
+    // |θ|, as SciPy's `sigma=0, which='LM'` does; the definite case needs no extra work.
     let mut last_err = Error::NoConvergence {
         wanted: k,
         converged: 0,
@@ -383,7 +378,17 @@ fn solve_connected<T: Scalar<Real = f64>>(
         match solve_once(&sym, a, mass, want, eps, sigma, p)
             .and_then(|found| complete_by_inertia(&sym, a, mass, want, eps, sigma, found, p))
         {
-            Ok((values, vecs, r)) => return finish(values, vecs, n, k, p.nearest_zero, r, eps),
+            Ok((values, vecs, r)) => {
+                if p.nearest_zero && values.iter().any(|&v| v < 0.0) {
+                    let (values, vecs, r) = solve_nearest_zero(&sym, a, mass, k, eps, scale, p)?;
+                    return finish(values, vecs, n, k, true, r, eps);
+                }
+                return finish(values, vecs, n, k, p.nearest_zero, r, eps);
+            }
+            Err(Error::NotPositiveDefinite { .. }) if p.nearest_zero => {
+                let (values, vecs, r) = solve_nearest_zero(&sym, a, mass, k, eps, scale, p)?;
+                return finish(values, vecs, n, k, true, r, eps);
+            }
             Err(e) => {
                 if matches!(
                     e,
