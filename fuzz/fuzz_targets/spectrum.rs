@@ -23,12 +23,14 @@ fuzz_target!(|inp: Input| {
     let mut tr = Triplets::new(n, n);
     let mut tc = Triplets::new(n, n);
     let mut diag = vec![0.0f64; n];
+    let mut psd = true;
     for &(i, j, a, b) in inp.entries.iter().take(200) {
         let (i, j) = (i as usize % n, j as usize % n);
         if i == j {
             continue;
         }
         let w = a as f64 / 16.0;
+        psd &= w >= 0.0;
         // A graph Laplacian (PSD when weights are positive, indefinite otherwise).
         tr.push(i, j, -w);
         tr.push(j, i, -w);
@@ -55,9 +57,13 @@ fuzz_target!(|inp: Input| {
     } else {
         let a = tr.into_csr();
         if let Ok(e) = generalized_smallest(&a, &mass, &SpectrumParams::diffusionnet(k)) {
-            assert!(e.values.iter().all(|v| v.is_finite()));
-            let (res, orth) = accuracy(&a, 1e-8, &mass, &e);
-            assert!(res < 1e-6 && orth < 1e-8, "residual {res}, orthonormality {orth}");
+            assert!(e.values.iter().all(|v| v.is_finite() && *v >= 0.0));
+            // Negative eigenvalues are clipped to 0 (DiffusionNet), so residuals are only
+            // meaningful for a PSD matrix.
+            if psd {
+                let (res, orth) = accuracy(&a, 1e-8, &mass, &e);
+                assert!(res < 1e-6 && orth < 1e-8, "residual {res}, orthonormality {orth}");
+            }
         }
     }
 });

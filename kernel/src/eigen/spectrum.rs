@@ -304,11 +304,16 @@ fn solve_nearest_zero<T: Scalar<Real = f64>>(
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
     let n = mass.len();
-    let (op, _, sigma) = factor_near(sym, a, mass, 0.0, eps)?;
+    // Not exactly at 0: a zero eigenvalue would make θ₀ unbounded and cost the others
+    // their accuracy (they are resolved to ε·θ₀). A twentieth of the Weyl estimate of λ_k
+    // keeps θ₀/θ_k small; a few extra pairs make up for ranking by |λ − σ| not |λ|.
+    let lambda_k = 3.6 * (k as f64 / n as f64) * scale;
+    let (op, _, sigma) = factor_near(sym, a, mass, -0.05 * lambda_k, eps)?;
     let mut lp = p.lanczos;
     lp.which = super::lanczos::Which::LargestMagnitude;
     lp.block = 1;
-    let (theta, mut vecs, mut restarts) = run_lanczos(&op, mass, k, &lp, &[])?;
+    let want = (k + 4).min(n);
+    let (theta, mut vecs, mut restarts) = run_lanczos(&op, mass, want, &lp, &[])?;
     let mut values: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
     for _round in 0..4 {
         let r =
@@ -345,7 +350,7 @@ fn solve_connected<T: Scalar<Real = f64>>(
         .map(|i| a.get(i, i).map(|x| x.re()).unwrap_or(0.0))
         .sum();
     let tr_m: f64 = mass.iter().sum();
-    let scale = (tr_a / tr_m).max(1e-300);
+    let scale = (libm::fabs(tr_a) / tr_m).max(1e-300);
     // Gershgorin lower bound of the spectrum of M⁻¹A (for indefinite matrices).
     let mut gersh = f64::INFINITY;
     for i in 0..n {
@@ -559,7 +564,8 @@ pub fn residuals<T: Scalar<Real = f64>>(
 }
 
 /// `(max residual, max |ΦᴴMΦ − I|)` with [`residuals`] and a floor of
-/// `max(1e-3·max|λ|, 1e-10·max_i A_ii/m_i)`
+/// `max(1e-3·max|λ|, 1e-6·max_i A_ii/m_i)` (the second term, about `1e-6·λ_max`, is a
+/// backward-error scale for spectra that are all near zero)
 /// (eigenvalues below that are measured against the floor rather than themselves).
 pub fn accuracy<T: Scalar<Real = f64>>(
     a: &Csr<T>,
@@ -575,7 +581,7 @@ pub fn accuracy<T: Scalar<Real = f64>>(
     let rho = (0..pairs.n)
         .map(|i| libm::fabs(a.get(i, i).map(|x| x.re()).unwrap_or(0.0) + diag_eps) / mass[i])
         .fold(0.0f64, f64::max);
-    let (r, o) = residuals(a, diag_eps, mass, pairs, (1e-3 * lmax).max(1e-10 * rho));
+    let (r, o) = residuals(a, diag_eps, mass, pairs, (1e-3 * lmax).max(1e-6 * rho));
     (r.iter().fold(0.0f64, |m, &x| m.max(x)), o)
 }
 

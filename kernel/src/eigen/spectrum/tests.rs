@@ -192,3 +192,31 @@ fn fully_degenerate_components() {
         }
     }
 }
+
+/// Regression (found by `cargo fuzz run spectrum`): an indefinite complex 2×2 component
+/// (eigenvalues 0 and negative) among isolated zero vertices, nearest-zero selection.
+#[test]
+fn indefinite_complex_pair_with_isolated_vertices() {
+    use crate::sparse::Triplets;
+    let n = 27;
+    let w = -1.125;
+    let z = Complex64::from_polar(w, -0.9);
+    let mut t = Triplets::new(n, n);
+    t.push(18, 17, -z);
+    t.push(17, 18, -z.conj());
+    for i in 0..n {
+        let d = if i == 17 || i == 18 { w } else { 0.0 };
+        t.push(i, i, Complex64::new(d, 0.0));
+    }
+    let a = t.into_csr();
+    let m = alloc::vec![1.0625; n];
+    for k in [1usize, 2, 23, 27] {
+        let e = generalized_smallest(&a, &m, &SpectrumParams::connection(k)).unwrap();
+        let (res, orth) = accuracy(&a, 0.0, &m, &e);
+        assert!(
+            res < 1e-8 && orth < 1e-10,
+            "k={k}: residual {res:e} orth {orth:e} {:?}",
+            e.values
+        );
+    }
+}
