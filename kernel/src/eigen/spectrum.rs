@@ -301,13 +301,15 @@ fn solve_nearest_zero<T: Scalar<Real = f64>>(
     k: usize,
     eps: f64,
     scale: f64,
+    radius: f64,
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
     let n = mass.len();
     // Not exactly at 0: a zero eigenvalue would make θ₀ unbounded and cost the others
     // their accuracy (they are resolved to ε·θ₀). A twentieth of the Weyl estimate of λ_k
     // keeps θ₀/θ_k small; a few extra pairs make up for ranking by |λ − σ| not |λ|.
-    let lambda_k = 3.6 * (k as f64 / n as f64) * scale;
+    // (A trace near zero says nothing about the spectrum: then use the Gershgorin radius.)
+    let lambda_k = (3.6 * (k as f64 / n as f64) * scale).max(1e-6 * radius);
     let (op, _, sigma) = factor_near(sym, a, mass, -0.05 * lambda_k, eps)?;
     let mut lp = p.lanczos;
     lp.which = super::lanczos::Which::LargestMagnitude;
@@ -353,6 +355,7 @@ fn solve_connected<T: Scalar<Real = f64>>(
     let scale = (libm::fabs(tr_a) / tr_m).max(1e-300);
     // Gershgorin lower bound of the spectrum of M⁻¹A (for indefinite matrices).
     let mut gersh = f64::INFINITY;
+    let mut radius = 0.0f64;
     for i in 0..n {
         let (cols, vals) = a.row(i);
         let mut d = 0.0;
@@ -365,6 +368,7 @@ fn solve_connected<T: Scalar<Real = f64>>(
             }
         }
         gersh = gersh.min((d - off) / mass[i]);
+        radius = radius.max((libm::fabs(d) + off) / mass[i]);
     }
     let mut eps = p.diag_eps;
     let mut sigma = p.sigma.unwrap_or(-0.3 * (k as f64 / n as f64) * scale);
@@ -385,13 +389,15 @@ fn solve_connected<T: Scalar<Real = f64>>(
         {
             Ok((values, vecs, r)) => {
                 if p.nearest_zero && values.iter().any(|&v| v < 0.0) {
-                    let (values, vecs, r) = solve_nearest_zero(&sym, a, mass, k, eps, scale, p)?;
+                    let (values, vecs, r) =
+                        solve_nearest_zero(&sym, a, mass, k, eps, scale, radius, p)?;
                     return finish(values, vecs, n, k, true, r, eps);
                 }
                 return finish(values, vecs, n, k, p.nearest_zero, r, eps);
             }
             Err(Error::NotPositiveDefinite { .. }) if p.nearest_zero => {
-                let (values, vecs, r) = solve_nearest_zero(&sym, a, mass, k, eps, scale, p)?;
+                let (values, vecs, r) =
+                    solve_nearest_zero(&sym, a, mass, k, eps, scale, radius, p)?;
                 return finish(values, vecs, n, k, true, r, eps);
             }
             Err(e) => {
@@ -415,7 +421,7 @@ fn solve_connected<T: Scalar<Real = f64>>(
                             _ => hi = mid,
                         }
                     }
-                    sigma = lo - 0.3 * (k as f64 / n as f64) * scale;
+                    sigma = lo - (0.3 * (k as f64 / n as f64) * scale).max(1e-4 * radius);
                     last_err = e;
                     continue;
                 }

@@ -220,3 +220,30 @@ fn indefinite_complex_pair_with_isolated_vertices() {
         );
     }
 }
+
+/// Regression (found by `cargo fuzz run spectrum`): couplings of both signs give a trace
+/// of zero, so the trace said nothing about where the spectrum lies.
+#[test]
+fn zero_trace_indefinite_component() {
+    use crate::sparse::Triplets;
+    let n = 37;
+    let mut t = Triplets::new(n, n);
+    let mut diag = alloc::vec![0.0; n];
+    for (i, j, w, ph) in [(33usize, 1usize, -1.0 / 16.0, 0.7), (33, 15, 1.0 / 16.0, -0.2)] {
+        let z = Complex64::from_polar(w, ph);
+        t.push(i, j, -z);
+        t.push(j, i, -z.conj());
+        diag[i] += w;
+        diag[j] += w;
+    }
+    for (i, &d) in diag.iter().enumerate() {
+        t.push(i, i, Complex64::new(d, 0.0));
+    }
+    let a = t.into_csr();
+    let m = alloc::vec![1.0625; n];
+    for k in [3usize, 18, 37] {
+        let e = generalized_smallest(&a, &m, &SpectrumParams::connection(k)).unwrap();
+        let (res, orth) = accuracy(&a, 0.0, &m, &e);
+        assert!(res < 1e-8 && orth < 1e-10, "k={k}: residual {res:e} orth {orth:e}");
+    }
+}
