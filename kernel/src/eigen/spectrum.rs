@@ -294,6 +294,7 @@ fn finish<T: Scalar<Real = f64>>(
 /// The `k` eigenpairs nearest 0 of an indefinite `(A + εI, M)`: shift-invert at (about) 0
 /// with the largest `|θ|`, then an inertia check that no eigenvalue of magnitude below the
 /// largest found was missed (missing ones are computed deflated, up to 4 rounds).
+#[allow(clippy::too_many_arguments)]
 fn solve_nearest_zero<T: Scalar<Real = f64>>(
     sym: &LdltSymbolic,
     a: &Csr<T>,
