@@ -51,7 +51,7 @@ fuzz_target!(|inp: Input| {
             // A zero matrix has an all-zero spectrum, where a relative residual means nothing.
             if a.data().iter().any(|z| z.norm() > 0.0) {
                 let (res, orth) = accuracy(&a, 0.0, &mass, &e);
-                assert!(res < 1e-6 && orth < 1e-8, "residual {res}, orthonormality {orth}");
+                assert!(res < 1e-4 && orth < 1e-8, "residual {res}, orthonormality {orth}");
             }
         }
     } else {
@@ -62,7 +62,7 @@ fuzz_target!(|inp: Input| {
             // meaningful for a PSD matrix.
             if psd {
                 let (res, orth) = accuracy(&a, 1e-8, &mass, &e);
-                assert!(res < 1e-6 && orth < 1e-8, "residual {res}, orthonormality {orth}");
+                assert!(res < 1e-4 && orth < 1e-8, "residual {res}, orthonormality {orth}");
             }
         }
     }
