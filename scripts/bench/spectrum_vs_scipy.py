@@ -6,8 +6,9 @@ For each mesh, in one run on the same machine:
            20 complex eigenpairs; the per-stage times come from its own report);
   * scipy: `eigsh(L + 1e-8 I, k=128, M=diag(mass), sigma=1e-8)` on the very matrices our
            .npz holds (DiffusionNet's call), in a fresh Python process;
-and the peak resident memory of each process (wait4 ru_maxrss; the SciPy figure includes
-about 60 MB for the interpreter, NumPy and SciPy, measured separately as `baseline`).
+and the peak resident memory of each process (Linux VmHWM, read by the process itself;
+the SciPy figure includes the interpreter, NumPy and SciPy, measured separately as
+`baseline`).
 Meshes: FAUST_r tr_reg_000 (5k), the same subdivided once (20k), the armadillo (43k) and
 the armadillo subdivided once (173k). Prints a Markdown table.
 
@@ -31,12 +32,15 @@ SCIPY_CHILD = r"""
 import sys, time, numpy as np, scipy.sparse as sp, scipy.sparse.linalg as sla
 z = np.load(sys.argv[1])
 if sys.argv[2] == "baseline":
-    print("0"); sys.exit(0)
+    hwm = [l for l in open("/proc/self/status") if l.startswith("VmHWM:")][0].split()[1]
+    print(0.0, int(hwm) / 1024.0); sys.exit(0)
 L = sp.csr_matrix((z["L_data"], z["L_indices"], z["L_indptr"]), shape=tuple(z["L_shape"]))
 m = z["mass"]; n = L.shape[0]
 t = time.time()
 w = sla.eigsh(L + 1e-8 * sp.identity(n), k=128, M=sp.diags(m), sigma=1e-8)
-print(time.time() - t)
+dt = time.time() - t
+hwm = [l for l in open("/proc/self/status") if l.startswith("VmHWM:")][0].split()[1]
+print(dt, int(hwm) / 1024.0)
 """
 
 
@@ -84,11 +88,10 @@ def write_off(path, V, F):
 def run(cmd):
     t = time.time()
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _, status, ru = os.wait4(p.pid, 0)
-    out, err = p.stdout.read(), p.stderr.read()
-    if status != 0:
+    out, err = p.communicate()
+    if p.returncode != 0:
         raise RuntimeError(f"{cmd} failed: {err}")
-    return out, err, time.time() - t, ru.ru_maxrss / 1024.0
+    return out, err, time.time() - t
 
 
 def main():
@@ -113,12 +116,13 @@ def main():
     rows = []
     for label, path in meshes:
         npz = os.path.join(tmp, "out.npz")
-        _, err, wall, mem = run([DUOFM, "spectrum", path, "--k", "128", "--kq", "20", "--no-normalize", "--out", npz])
-        m = re.search(r"(\d+) vertices.*total ([\d.]+) s: read\+operators ([\d.]+) s, spectrum ([\d.]+) s, connection spectrum ([\d.]+) s", err)
-        n, total, ops, real, cplx = int(m.group(1)), *map(float, m.groups()[1:])
-        out, _, _, smem = run([sys.executable, child, npz, "eigsh"])
-        st = float(out.strip())
-        _, _, _, base = run([sys.executable, child, npz, "baseline"])
+        _, err, wall = run([DUOFM, "spectrum", path, "--k", "128", "--kq", "20", "--no-normalize", "--out", npz])
+        m = re.search(r"(\d+) vertices.*total ([\d.]+) s: read\+operators ([\d.]+) s, spectrum ([\d.]+) s, connection spectrum ([\d.]+) s, peak memory ([\d.]+) MB", err)
+        n, total, ops, real, cplx, mem = int(m.group(1)), *map(float, m.groups()[1:])
+        out, _, _ = run([sys.executable, child, npz, "eigsh"])
+        st, smem = map(float, out.split())
+        out, _, _ = run([sys.executable, child, npz, "baseline"])
+        base = float(out.split()[1])
         rows.append((label, n, ops, real, cplx, total, mem, st, smem, base))
         print(f"{label}: n={n} ours total {total:.3f}s (ops {ops:.3f}, real {real:.3f}, complex {cplx:.3f}), peak {mem:.0f} MB | scipy eigsh {st:.3f}s, peak {smem:.0f} MB (baseline {base:.0f} MB)", flush=True)
     print()

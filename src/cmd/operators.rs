@@ -115,10 +115,13 @@ pub fn operators(
         stages.push(("connection spectrum", t.elapsed().as_secs_f64()));
     }
     std::fs::write(out, w.finish()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    let detail: Vec<String> = stages
+    let mut detail: Vec<String> = stages
         .iter()
         .map(|(s, t)| format!("{s} {t:.3} s"))
         .collect();
+    if let Some(mb) = peak_memory_mb() {
+        detail.push(format!("peak memory {mb:.0} MB"));
+    }
     eprintln!(
         "duofm: {} vertices, {} faces -> {} (total {:.3} s: {})",
         n,
@@ -128,4 +131,12 @@ pub fn operators(
         detail.join(", ")
     );
     Ok(())
+}
+
+/// Peak resident memory of this process (Linux `VmHWM`), in MB.
+fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }

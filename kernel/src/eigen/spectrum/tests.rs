@@ -229,7 +229,10 @@ fn zero_trace_indefinite_component() {
     let n = 37;
     let mut t = Triplets::new(n, n);
     let mut diag = alloc::vec![0.0; n];
-    for (i, j, w, ph) in [(33usize, 1usize, -1.0 / 16.0, 0.7), (33, 15, 1.0 / 16.0, -0.2)] {
+    for (i, j, w, ph) in [
+        (33usize, 1usize, -1.0 / 16.0, 0.7),
+        (33, 15, 1.0 / 16.0, -0.2),
+    ] {
         let z = Complex64::from_polar(w, ph);
         t.push(i, j, -z);
         t.push(j, i, -z.conj());
@@ -244,6 +247,9 @@ fn zero_trace_indefinite_component() {
     for k in [3usize, 18, 37] {
         let e = generalized_smallest(&a, &m, &SpectrumParams::connection(k)).unwrap();
         let (res, orth) = accuracy(&a, 0.0, &m, &e);
-        assert!(res < 1e-8 && orth < 1e-10, "k={k}: residual {res:e} orth {orth:e}");
+        assert!(
+            res < 1e-8 && orth < 1e-10,
+            "k={k}: residual {res:e} orth {orth:e}"
+        );
     }
 }
