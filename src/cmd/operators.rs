@@ -72,7 +72,8 @@ pub fn operators(
     csr(&mut w, "Lconn", &ops.connection_laplacian)?;
     csr(&mut w, "gradC", &ops.grad_complex)?;
     let name = path.display();
-    let slow = n > 20_000;
+    // Meshes of this size take more than a second per spectrum: say what is happening.
+    let slow = n > 8_000;
     if k > 0 {
         if slow {
             eprintln!("duofm: {k} Laplacian eigenpairs of a {n}-vertex mesh...");
@@ -96,6 +97,9 @@ pub fn operators(
         stages.push(("spectrum", t.elapsed().as_secs_f64()));
     }
     if kq > 0 {
+        if slow {
+            eprintln!("duofm: {kq} connection-Laplacian eigenpairs of a {n}-vertex mesh...");
+        }
         let t = Instant::now();
         let p = SpectrumParams::connection(kq.min(n));
         let e = generalized_smallest(&ops.connection_laplacian, &ops.mass_voronoi, &p)
