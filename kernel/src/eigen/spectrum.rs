@@ -151,22 +151,37 @@ fn factor_at<T: Scalar<Real = f64>>(
     c: f64,
     eps: f64,
 ) -> Result<(ShiftInvert<T>, usize)> {
-    factor_near(sym, a, mass, c, eps).map(|(op, neg, _)| (op, neg))
+    factor_near(sym, a, mass, c, eps, false).map(|(op, neg, _)| (op, neg))
 }
 
-/// [`factor_at`] that also returns the shift actually used (nudged off an eigenvalue).
+/// [`factor_at`] that also returns the shift actually used (nudged off an eigenvalue);
+/// with `stable`, an indefinite factor with a tiny pivot is refused and the shift moved
+/// (for factors used in solves, not just for counting).
 fn factor_near<T: Scalar<Real = f64>>(
     sym: &LdltSymbolic,
     a: &Csr<T>,
     mass: &[f64],
     c: f64,
     eps: f64,
+    stable: bool,
 ) -> Result<(ShiftInvert<T>, usize, f64)> {
+    // Distances to try moving the shift by (relative to |c|, at least a 1e-9 floor).
+    let step = libm::fabs(c).max(1e-9);
     let mut shift = c;
     let mut last = Error::SingularPivot { pivot: 0 };
     // A shift exactly on an eigenvalue gives a zero pivot: nudge it.
-    for t in 0..4 {
+    for t in 0..6 {
         match ShiftInvert::new(sym.clone(), a, mass, shift, eps) {
+            // Without pivoting, an indefinite factor with a tiny pivot is unstable (huge
+            // multipliers): move the shift instead of using it.
+            Ok(op)
+                if stable
+                    && op.factor().negative_pivots() > 0
+                    && op.factor().min_pivot_ratio() < 1e-6 =>
+            {
+                last = Error::SingularPivot { pivot: 0 };
+                shift = c - step * 0.137 * libm::pow(2.0, t as f64);
+            }
             Ok(op) => {
                 let neg = op.factor().negative_pivots();
                 return Ok((op, neg, shift));
@@ -310,14 +325,15 @@ fn solve_nearest_zero<T: Scalar<Real = f64>>(
     // their accuracy (they are resolved to ε·θ₀). A twentieth of the Weyl estimate of λ_k
     // keeps θ₀/θ_k small; a few extra pairs make up for ranking by |λ − σ| not |λ|.
     // (A trace near zero says nothing about the spectrum: then use the Gershgorin radius.)
-    let lambda_k = (3.6 * (k as f64 / n as f64) * scale).max(1e-6 * radius);
-    let (op, _, sigma) = factor_near(sym, a, mass, -0.05 * lambda_k, eps)?;
+    let lambda_k = (3.6 * (k as f64 / n as f64) * scale).max(0.1 * (k as f64 / n as f64) * radius);
+    let (op, _, sigma) = factor_near(sym, a, mass, -0.05 * lambda_k, eps, true)?;
     let mut lp = p.lanczos;
     lp.which = super::lanczos::Which::LargestMagnitude;
     lp.block = 1;
     let want = (k + 4).min(n);
     let (theta, mut vecs, mut restarts) = run_lanczos(&op, mass, want, &lp, &[])?;
     let mut values: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
+
     for _round in 0..4 {
         let r =
             values.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v))) * (1.0 + 1e-9) + 1e-12 * scale;

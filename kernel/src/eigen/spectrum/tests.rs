@@ -253,3 +253,44 @@ fn zero_trace_indefinite_component() {
         );
     }
 }
+
+/// Regression (found by `cargo fuzz run spectrum`): negative-semidefinite complex
+/// components (all couplings negative), nearest-zero selection.
+#[test]
+fn negative_semidefinite_complex_components() {
+    use crate::sparse::Triplets;
+    let n = 39;
+    let edges = [
+        (22usize, 10usize, -3.0, -2.0),
+        (25, 21, -1.0, -1.0),
+        (20, 21, -1.0, 89.0),
+        (10, 35, -72.0, 89.0),
+        (28, 19, -2.0, 1.0),
+    ];
+    let mut t = Triplets::new(n, n);
+    let mut diag = alloc::vec![0.0; n];
+    for &(i, j, a, b) in &edges {
+        let w: f64 = a / 16.0;
+        let z = Complex64::from_polar(w, b / 20.0);
+        t.push(i, j, -z);
+        t.push(j, i, -z.conj());
+        diag[i] += w;
+        diag[j] += w;
+    }
+    for (i, &d) in diag.iter().enumerate() {
+        t.push(i, i, Complex64::new(d, 0.0));
+    }
+    let a = t.into_csr();
+    let m = alloc::vec![1.0625; n];
+    for k in [1usize, 5, 39] {
+        let e = generalized_smallest(&a, &m, &SpectrumParams::connection(k)).unwrap();
+        let (res, orth) = accuracy(&a, 0.0, &m, &e);
+        let (r, _) = residuals(&a, 0.0, &m, &e, 1e-6);
+        assert!(
+            res < 1e-8 && orth < 1e-10,
+            "k={k}: residual {res:e} orth {orth:e} {:?} {:?}",
+            e.values,
+            r
+        );
+    }
+}

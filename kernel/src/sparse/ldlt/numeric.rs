@@ -6,7 +6,7 @@
 
 use super::symbolic::LdltSymbolic;
 use crate::error::{Error, Result};
-use crate::scalar::Scalar;
+use crate::scalar::{Real, Scalar};
 use crate::sparse::Csr;
 use alloc::vec::Vec;
 
@@ -18,6 +18,7 @@ pub struct Ldlt<T: Scalar> {
     pub(crate) values: Vec<T>,
     pub(crate) d: Vec<T::Real>,
     negative: usize,
+    min_ratio: f64,
 }
 
 impl<T: Scalar> Ldlt<T> {
@@ -37,6 +38,7 @@ impl<T: Scalar> Ldlt<T> {
             values,
             d: alloc::vec![T::Real::ZERO; n],
             negative: 0,
+            min_ratio: f64::INFINITY,
         };
         f.refactor(a, shift)?;
         Ok(f)
@@ -67,11 +69,14 @@ impl<T: Scalar> Ldlt<T> {
         let mut flag = alloc::vec![usize::MAX; n];
         let mut lnz = alloc::vec![0usize; n];
         let mut negative = 0;
+        let mut min_ratio = f64::INFINITY;
         for k in 0..n {
             let mut top = n;
             flag[k] = k;
             let (cols, vals) = a.row(sym.perm[k]);
+            let mut rowmax = 0.0f64;
             for (&j, &v) in cols.iter().zip(vals) {
+                rowmax = rowmax.max(v.abs2().to_f64());
                 let mut i = sym.pinv[j];
                 if i > k {
                     continue;
@@ -94,6 +99,7 @@ impl<T: Scalar> Ldlt<T> {
                 y[k] += T::from_real(s[sym.perm[k]]);
             }
             let mut dk = y[k].re();
+            let akk = libm::sqrt(rowmax.max(dk.abs2().to_f64()));
             y[k] = T::ZERO;
             for &i in &pattern[top..n] {
                 let yi = y[i];
@@ -116,9 +122,13 @@ impl<T: Scalar> Ldlt<T> {
             if dk < T::Real::ZERO {
                 negative += 1;
             }
+            if akk > 0.0 {
+                min_ratio = min_ratio.min(dk.abs().to_f64() / akk);
+            }
             self.d[k] = dk;
         }
         self.negative = negative;
+        self.min_ratio = min_ratio;
         Ok(())
     }
 
@@ -133,6 +143,11 @@ impl<T: Scalar> Ldlt<T> {
     /// Number of negative pivots: by Sylvester's law, the number of negative eigenvalues.
     pub fn negative_pivots(&self) -> usize {
         self.negative
+    }
+    /// `min_k |d_k| / max_j |a_kj|` (row `k` of the shifted matrix): a tiny value means
+    /// large multipliers, which matters for indefinite matrices (no pivoting is done).
+    pub fn min_pivot_ratio(&self) -> f64 {
+        self.min_ratio
     }
     /// The diagonal `D`, in elimination order.
     pub fn d(&self) -> &[T::Real] {
