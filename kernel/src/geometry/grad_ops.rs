@@ -10,6 +10,7 @@
 
 use crate::sparse::Csr;
 use alloc::vec::Vec;
+use nalgebra::{Matrix2, Vector2};
 
 /// The absolute Tikhonov term of DiffusionNet's gradient fit.
 pub const GRAD_EPS_REG: f64 = 1e-5;
@@ -43,15 +44,14 @@ pub fn diffusionnet_gradients(
                 ]);
             }
         }
-        // (EᵀE + εI)⁻¹ in closed form.
-        let (mut a, mut b, mut d) = (GRAD_EPS_REG, 0.0, GRAD_EPS_REG);
+        // (EᵀE + εI)⁻¹: symmetric positive definite 2×2 (ε > 0), so the inverse exists.
+        let mut g = Matrix2::new(GRAD_EPS_REG, 0.0, 0.0, GRAD_EPS_REG);
         for v in &e {
-            a += v[0] * v[0];
-            b += v[0] * v[1];
-            d += v[1] * v[1];
+            let ev = Vector2::new(v[0], v[1]);
+            g += ev * ev.transpose();
         }
-        let det = a * d - b * b;
-        let (ia, ib, id) = (d / det, -b / det, a / det);
+        let inv = g.try_inverse().unwrap_or_else(Matrix2::zeros);
+        let (ia, ib, id) = (inv[(0, 0)], inv[(0, 1)], inv[(1, 1)]);
         let mut k = 0;
         let mut sx = 0.0;
         let mut sy = 0.0;
