@@ -94,7 +94,8 @@ pub struct EigenPairs<T> {
     pub diag_eps_used: f64,
 }
 
-/// Connected components of the graph of `a`: (component id per row, count).
+/// Connected components of the graph of the nonzero entries of `a`: (component id per
+/// row, count).
 fn components<T: Scalar>(a: &Csr<T>) -> (Vec<usize>, usize) {
     let n = a.nrows();
     let mut comp = alloc::vec![usize::MAX; n];
@@ -107,8 +108,11 @@ fn components<T: Scalar>(a: &Csr<T>) -> (Vec<usize>, usize) {
         comp[s] = count;
         stack.push(s);
         while let Some(v) = stack.pop() {
-            for &u in a.row(v).0 {
-                if comp[u] == usize::MAX {
+            let (cols, vals) = a.row(v);
+            for (&u, &x) in cols.iter().zip(vals) {
+                // A stored zero couples nothing: it must not merge components (their
+                // near-null spaces would otherwise mix).
+                if x != T::ZERO && comp[u] == usize::MAX {
                     comp[u] = count;
                     stack.push(u);
                 }
@@ -505,8 +509,11 @@ pub fn generalized_smallest<T: Scalar<Real = f64>>(
             for &gi in &rows {
                 let (cols, vals) = a.row(gi);
                 for (&j, &v) in cols.iter().zip(vals) {
-                    indices.push(local[j]);
-                    data.push(v);
+                    // Entries into other components can only be stored zeros.
+                    if local[j] != usize::MAX {
+                        indices.push(local[j]);
+                        data.push(v);
+                    }
                 }
                 indptr.push(indices.len());
             }

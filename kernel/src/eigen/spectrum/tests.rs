@@ -294,3 +294,37 @@ fn negative_semidefinite_complex_components() {
         );
     }
 }
+
+/// Regression (found by `cargo fuzz run spectrum`): stored zero couplings joined vertices
+/// into one "component" whose near-null space (eigenvalues ε/m_i, nearly equal) then
+/// mixed; components now follow nonzero entries only.
+#[test]
+fn stored_zeros_do_not_join_components() {
+    use crate::sparse::Triplets;
+    let n = 27;
+    let mut t = Triplets::new(n, n);
+    let mut diag = alloc::vec![0.0; n];
+    for &(i, j, w) in &[
+        (15usize, 0usize, 0.0f64),
+        (0, 14, 6.75),
+        (12, 1, 0.0),
+        (2, 0, 0.0),
+        (12, 0, 0.0),
+        (11, 0, 0.0),
+    ] {
+        t.push(i, j, -w);
+        t.push(j, i, -w);
+        diag[i] += w;
+        diag[j] += w;
+    }
+    for (i, &d) in diag.iter().enumerate() {
+        t.push(i, i, d);
+    }
+    let a = t.into_csr();
+    let mut m = alloc::vec![1.0625; n];
+    m[0] = 1.0 + 147.0 / 16.0;
+    m[1] = 1.0 + 91.0 / 16.0;
+    let e = generalized_smallest(&a, &m, &SpectrumParams::diffusionnet(11)).unwrap();
+    let (res, orth) = accuracy(&a, 1e-8, &m, &e);
+    assert!(res < 1e-8 && orth < 1e-10, "residual {res:e} orth {orth:e}");
+}
