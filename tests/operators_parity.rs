@@ -3,12 +3,14 @@
 //!
 //! Tolerances (normwise relative, `max|ours − ref| / max|ref|`): cotan Laplacian,
 //! barycentric areas, Voronoi mass and DiffusionNet gradients 1e-10; connection Laplacian
-//! spectrum 1e-8 relative per eigenvalue (1e-10 absolute near 0) and its gauge-invariant
+//! spectrum 1e-8 relative per eigenvalue (1e-10 absolute near 0; dense on small meshes,
+//! our Lanczos against SciPy's `eigsh` on the larger ones) and its gauge-invariant
 //! entries (diagonal, |L_ij|, face holonomies) 1e-10.
 
 mod common;
 
 use common::*;
+use duofm_kernel::eigen::{generalized_smallest, SpectrumParams};
 use duofm_kernel::geometry::{
     connection_laplacian, cotan_laplacian, diffusionnet_gradients, mass_voronoi, polar_coordinates,
     tangent_frames, vertex_areas_barycentric, vertex_normals, COTAN_DENOM_EPS,
@@ -197,6 +199,24 @@ fn operators_match_python_references() {
             "Lconn face holonomy"
         );
         assert!(worst_hol < 1e-9, "{name}: holonomy differs by {worst_hol}");
+        if n > 600 {
+            // Larger meshes: our shift-invert Lanczos against SciPy's eigsh (k = 20) on the
+            // potpourri3d matrix, both with the Voronoi mass.
+            let e = generalized_smallest(&lc, &mv, &SpectrumParams::connection(20)).unwrap();
+            let reference = fx["Lconn_evals_voronoi"].to_f64().unwrap();
+            let mut worst = 0.0f64;
+            for (a, b) in e.values.iter().zip(&reference) {
+                worst = worst.max(((a - b) / b).abs());
+            }
+            println!(
+                "{name:18} {:22} rel err {worst:.2e} over 20 eigenvalues (Lanczos)",
+                "Lconn spectrum"
+            );
+            assert!(
+                worst <= 1e-8,
+                "{name}: connection Laplacian spectrum differs: {worst:e}"
+            );
+        }
         if n <= 600 {
             let ours = dense_hermitian_spectrum(&lc, &mv);
             let reference = fx["Lconn_evals_voronoi"].to_f64().unwrap();
