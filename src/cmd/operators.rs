@@ -72,8 +72,8 @@ pub fn operators(
     csr(&mut w, "Lconn", &ops.connection_laplacian)?;
     csr(&mut w, "gradC", &ops.grad_complex)?;
     let name = path.display();
-    // Meshes of this size take more than a second per spectrum: say what is happening.
-    let slow = n > 8_000;
+    // Meshes of this size take about a second or more per spectrum: say what is happening.
+    let slow = n > 4_000;
     if k > 0 {
         if slow {
             eprintln!("duofm: {k} Laplacian eigenpairs of a {n}-vertex mesh...");
