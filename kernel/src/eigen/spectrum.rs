@@ -215,8 +215,55 @@ fn solve_once<T: Scalar<Real = f64>>(
         return Err(Error::NotPositiveDefinite { pivot: neg });
     }
     let (theta, vecs, r) = run_lanczos(&op, mass, k, &p.lanczos, &[])?;
+    let values: Vec<f64> = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
+    // The Lanczos residual is an estimate; check the true residuals of the original
+    // problem, and if any misses the bound, solve again with a larger basis and a tighter
+    // tolerance.
+    if max_residual(a, eps, mass, &values, &vecs) <= VERIFY_TOL {
+        return Ok((values, vecs, r));
+    }
+    let mut lp = p.lanczos;
+    lp.ncv = 3 * k + lp.block.max(1);
+    lp.tol = lp.tol.min(1e-14);
+    let (theta, vecs, r2) = run_lanczos(&op, mass, k, &lp, &[])?;
     let values = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
-    Ok((values, vecs, r))
+    Ok((values, vecs, r + r2))
+}
+
+/// Residual bound the computed pairs are checked against (see [`accuracy`]'s measure).
+const VERIFY_TOL: f64 = 1e-9;
+
+/// Largest residual of column-major pairs, measured as [`accuracy`] does.
+fn max_residual<T: Scalar<Real = f64>>(
+    a: &Csr<T>,
+    eps: f64,
+    mass: &[f64],
+    values: &[f64],
+    vecs: &[T],
+) -> f64 {
+    let n = mass.len();
+    let lmax = values.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
+    let rho = (0..n)
+        .map(|i| libm::fabs(a.get(i, i).map(|x| x.re()).unwrap_or(0.0) + eps) / mass[i])
+        .fold(0.0f64, f64::max);
+    let floor = (1e-3 * lmax).max(1e-6 * rho).max(1e-300);
+    let mut y = alloc::vec![T::ZERO; n];
+    let mut worst = 0.0f64;
+    for (j, &lam) in values.iter().enumerate() {
+        let x = &vecs[j * n..(j + 1) * n];
+        if a.mul_vec(x, &mut y).is_err() {
+            return f64::INFINITY;
+        }
+        let (mut r2, mut b2) = (0.0, 0.0);
+        for i in 0..n {
+            let mx = x[i].scale(mass[i]);
+            r2 += (y[i] + x[i].scale(eps) - mx.scale(lam)).abs2();
+            b2 += mx.abs2();
+        }
+        let res = libm::sqrt(r2 / b2.max(1e-300)) / libm::fabs(lam).max(floor);
+        worst = worst.max(if res.is_nan() { f64::INFINITY } else { res });
+    }
+    worst
 }
 
 /// Checks with Sylvester's inertia that no eigenvalue below the largest one found was
