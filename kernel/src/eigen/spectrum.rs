@@ -1,5 +1,5 @@
-//! The smallest eigenpairs of `A φ = λ M φ` (A Hermitian PSD sparse, M diagonal positive),
-//! the way DUO-FM precomputes them.
+//! The smallest (or nearest-zero) eigenpairs of `A φ = λ M φ` (A Hermitian sparse, M
+//! diagonal positive), the way DUO-FM precomputes them.
 //!
 //! - The matrix is split into the connected components of its graph and each component
 //!   is solved on its own (a component's zero eigenvalue and its constant eigenvector are
@@ -16,6 +16,16 @@
 //!   1e-14 with the default *automatic* shift `σ = −0.3·(k/n)·tr(A)/tr(M)` (about a tenth
 //!   of `λ_k` on a surface, by Weyl's law; negative, so `A + εI − σM` is definite for PSD
 //!   `A`). `sigma: Some(s)` uses a fixed shift.
+//! - Nothing is missed: after a solve, the inertia of `A + εI − cM` just above the largest
+//!   eigenvalue found (Sylvester's law: the number of negative pivots of the LDLᴴ) must
+//!   equal the number found; missing copies of a repeated eigenvalue are computed by a
+//!   deflated run. The true residuals are checked too (a re-solve with a larger basis and
+//!   a tighter tolerance if one exceeds 1e-9).
+//! - With [`SpectrumParams::nearest_zero`] (the connection Laplacian, SciPy's `sigma=0`),
+//!   an indefinite matrix is solved by shift-invert just below 0 with the largest `|θ|`;
+//!   such a factor is refused when a pivot is tiny against its row (no pivoting is done)
+//!   and the shift moved.
+//! - Components follow the nonzero entries (a stored zero couples nothing).
 //! - Eigenvalues are ascending; optionally clipped at 0 (DiffusionNet does); eigenvectors
 //!   are `M`-orthonormal, stored row-major `n × k` (row = vertex).
 
