@@ -2,11 +2,13 @@
 //! `duofm spectrum` (the same with `--k 128 --kq 20` by default).
 
 use crate::load::load;
-use crate::npz_out::{csr, dense};
+use crate::npz_out::{csr, dense, ToNpy};
 use duofm_kernel::eigen::{generalized_smallest, SpectrumParams};
 use duofm_kernel::geometry::ShapeOperators;
 use duofm_kernel::io::npy::NpyData;
 use duofm_kernel::io::npz::NpzWriter;
+use duofm_kernel::scalar::Scalar;
+use duofm_kernel::sparse::Csr;
 use std::path::Path;
 use std::time::Instant;
 
@@ -75,48 +77,32 @@ pub fn operators(
     // Meshes of this size take about a second or more per spectrum: say what is happening.
     let slow = n > 4_000;
     if k > 0 {
-        if slow {
-            eprintln!("duofm: {k} Laplacian eigenpairs of a {n}-vertex mesh...");
-        }
-        let t = Instant::now();
         let p = SpectrumParams::diffusionnet(k.min(n));
-        let e = generalized_smallest(&ops.laplacian, &ops.mass, &p)
-            .map_err(|e| format!("{name}: Laplacian spectrum: {e}"))?;
-        dense(
+        let t = spectrum_into(
             &mut w,
-            "evals",
-            vec![e.values.len()],
-            NpyData::F64(e.values.clone()),
-        )?;
-        dense(
-            &mut w,
-            "evecs",
-            vec![n, e.values.len()],
-            NpyData::F64(e.vectors),
-        )?;
-        stages.push(("spectrum", t.elapsed().as_secs_f64()));
+            ["evals", "evecs"],
+            "Laplacian",
+            &ops.laplacian,
+            &ops.mass,
+            &p,
+            slow,
+        )
+        .map_err(|e| format!("{name}: {e}"))?;
+        stages.push(("spectrum", t));
     }
     if kq > 0 {
-        if slow {
-            eprintln!("duofm: {kq} connection-Laplacian eigenpairs of a {n}-vertex mesh...");
-        }
-        let t = Instant::now();
         let p = SpectrumParams::connection(kq.min(n));
-        let e = generalized_smallest(&ops.connection_laplacian, &ops.mass_voronoi, &p)
-            .map_err(|e| format!("{name}: connection Laplacian spectrum: {e}"))?;
-        dense(
+        let t = spectrum_into(
             &mut w,
-            "cevals",
-            vec![e.values.len()],
-            NpyData::F64(e.values.clone()),
-        )?;
-        dense(
-            &mut w,
-            "cevecs",
-            vec![n, e.values.len()],
-            NpyData::C128(e.vectors),
-        )?;
-        stages.push(("connection spectrum", t.elapsed().as_secs_f64()));
+            ["cevals", "cevecs"],
+            "connection Laplacian",
+            &ops.connection_laplacian,
+            &ops.mass_voronoi,
+            &p,
+            slow,
+        )
+        .map_err(|e| format!("{name}: {e}"))?;
+        stages.push(("connection spectrum", t));
     }
     std::fs::write(out, w.finish()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     let mut detail: Vec<String> = stages
@@ -143,4 +129,27 @@ fn peak_memory_mb() -> Option<f64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
+}
+
+/// Computes `p.k` eigenpairs of `(a, mass)` and adds them to the archive as
+/// `names[0]` (eigenvalues, `k`) and `names[1]` (eigenvectors, `n × k`); returns the time.
+fn spectrum_into<T: ToNpy + Scalar<Real = f64>>(
+    w: &mut NpzWriter,
+    names: [&str; 2],
+    what: &str,
+    a: &Csr<T>,
+    mass: &[f64],
+    p: &SpectrumParams,
+    announce: bool,
+) -> Result<f64, String> {
+    let n = mass.len();
+    if announce {
+        eprintln!("duofm: {} {what} eigenpairs of a {n}-vertex mesh...", p.k);
+    }
+    let t = Instant::now();
+    let e = generalized_smallest(a, mass, p).map_err(|e| format!("{what} spectrum: {e}"))?;
+    let k = e.values.len();
+    dense(w, names[0], vec![k], NpyData::F64(e.values))?;
+    dense(w, names[1], vec![n, k], T::wrap(e.vectors))?;
+    Ok(t.elapsed().as_secs_f64())
 }

@@ -193,26 +193,36 @@ fn fully_degenerate_components() {
     }
 }
 
-/// Regression (found by `cargo fuzz run spectrum`): an indefinite complex 2×2 component
-/// (eigenvalues 0 and negative) among isolated zero vertices, nearest-zero selection.
-#[test]
-fn indefinite_complex_pair_with_isolated_vertices() {
-    use crate::sparse::Triplets;
-    let n = 27;
-    let w = -1.125;
-    let z = Complex64::from_polar(w, -0.9);
-    let mut t = Triplets::new(n, n);
-    t.push(18, 17, -z);
-    t.push(17, 18, -z.conj());
-    for i in 0..n {
-        let d = if i == 17 || i == 18 { w } else { 0.0 };
-        t.push(i, i, Complex64::new(d, 0.0));
+/// A weighted graph Laplacian: each edge `(i, j, w, φ)` couples `i` and `j` by
+/// `−w·e^{iφ}` (the phase is dropped for real scalars) and adds `w` to both diagonals; any
+/// vertex without an edge keeps a stored zero diagonal.
+fn graph_laplacian<T: Scalar<Real = f64>>(n: usize, edges: &[(usize, usize, f64, f64)]) -> Csr<T> {
+    let mut t = crate::sparse::Triplets::new(n, n);
+    let mut diag = alloc::vec![0.0; n];
+    for &(i, j, w, ph) in edges {
+        let z = T::from_parts(w * libm::cos(ph), w * libm::sin(ph));
+        t.push(i, j, -z);
+        t.push(j, i, -z.conj());
+        diag[i] += w;
+        diag[j] += w;
     }
-    let a = t.into_csr();
-    let m = alloc::vec![1.0625; n];
-    for k in [1usize, 2, 23, 27] {
-        let e = generalized_smallest(&a, &m, &SpectrumParams::connection(k)).unwrap();
-        let (res, orth) = accuracy(&a, 0.0, &m, &e);
+    for (i, &d) in diag.iter().enumerate() {
+        t.push(i, i, T::from_real(d));
+    }
+    t.into_csr()
+}
+
+/// Residual below 1e-8 and `ΦᴴMΦ = I` to 1e-10 for each `k`.
+fn assert_accurate<T: Scalar<Real = f64>>(
+    a: &Csr<T>,
+    m: &[f64],
+    ks: &[usize],
+    params: fn(usize) -> SpectrumParams,
+) {
+    for &k in ks {
+        let p = params(k);
+        let e = generalized_smallest(a, m, &p).unwrap();
+        let (res, orth) = accuracy(a, p.diag_eps, m, &e);
         assert!(
             res < 1e-8 && orth < 1e-10,
             "k={k}: residual {res:e} orth {orth:e} {:?}",
@@ -221,78 +231,42 @@ fn indefinite_complex_pair_with_isolated_vertices() {
     }
 }
 
+/// Regression (found by `cargo fuzz run spectrum`): an indefinite complex 2×2 component
+/// (eigenvalues 0 and negative) among isolated zero vertices, nearest-zero selection.
+#[test]
+fn indefinite_complex_pair_with_isolated_vertices() {
+    let a = graph_laplacian::<Complex64>(27, &[(18, 17, -1.125, -0.9)]);
+    assert_accurate(
+        &a,
+        &[1.0625; 27],
+        &[1, 2, 23, 27],
+        SpectrumParams::connection,
+    );
+}
+
 /// Regression (found by `cargo fuzz run spectrum`): couplings of both signs give a trace
 /// of zero, so the trace said nothing about where the spectrum lies.
 #[test]
 fn zero_trace_indefinite_component() {
-    use crate::sparse::Triplets;
-    let n = 37;
-    let mut t = Triplets::new(n, n);
-    let mut diag = alloc::vec![0.0; n];
-    for (i, j, w, ph) in [
-        (33usize, 1usize, -1.0 / 16.0, 0.7),
-        (33, 15, 1.0 / 16.0, -0.2),
-    ] {
-        let z = Complex64::from_polar(w, ph);
-        t.push(i, j, -z);
-        t.push(j, i, -z.conj());
-        diag[i] += w;
-        diag[j] += w;
-    }
-    for (i, &d) in diag.iter().enumerate() {
-        t.push(i, i, Complex64::new(d, 0.0));
-    }
-    let a = t.into_csr();
-    let m = alloc::vec![1.0625; n];
-    for k in [3usize, 18, 37] {
-        let e = generalized_smallest(&a, &m, &SpectrumParams::connection(k)).unwrap();
-        let (res, orth) = accuracy(&a, 0.0, &m, &e);
-        assert!(
-            res < 1e-8 && orth < 1e-10,
-            "k={k}: residual {res:e} orth {orth:e}"
-        );
-    }
+    let a =
+        graph_laplacian::<Complex64>(37, &[(33, 1, -1.0 / 16.0, 0.7), (33, 15, 1.0 / 16.0, -0.2)]);
+    assert_accurate(&a, &[1.0625; 37], &[3, 18, 37], SpectrumParams::connection);
 }
 
 /// Regression (found by `cargo fuzz run spectrum`): negative-semidefinite complex
 /// components (all couplings negative), nearest-zero selection.
 #[test]
 fn negative_semidefinite_complex_components() {
-    use crate::sparse::Triplets;
-    let n = 39;
     let edges = [
-        (22usize, 10usize, -3.0, -2.0),
+        (22, 10, -3.0, -2.0),
         (25, 21, -1.0, -1.0),
         (20, 21, -1.0, 89.0),
         (10, 35, -72.0, 89.0),
         (28, 19, -2.0, 1.0),
-    ];
-    let mut t = Triplets::new(n, n);
-    let mut diag = alloc::vec![0.0; n];
-    for &(i, j, a, b) in &edges {
-        let w: f64 = a / 16.0;
-        let z = Complex64::from_polar(w, b / 20.0);
-        t.push(i, j, -z);
-        t.push(j, i, -z.conj());
-        diag[i] += w;
-        diag[j] += w;
-    }
-    for (i, &d) in diag.iter().enumerate() {
-        t.push(i, i, Complex64::new(d, 0.0));
-    }
-    let a = t.into_csr();
-    let m = alloc::vec![1.0625; n];
-    for k in [1usize, 5, 39] {
-        let e = generalized_smallest(&a, &m, &SpectrumParams::connection(k)).unwrap();
-        let (res, orth) = accuracy(&a, 0.0, &m, &e);
-        let (r, _) = residuals(&a, 0.0, &m, &e, 1e-6);
-        assert!(
-            res < 1e-8 && orth < 1e-10,
-            "k={k}: residual {res:e} orth {orth:e} {:?} {:?}",
-            e.values,
-            r
-        );
-    }
+    ]
+    .map(|(i, j, a, b): (usize, usize, f64, f64)| (i, j, a / 16.0, b / 20.0));
+    let a = graph_laplacian::<Complex64>(39, &edges);
+    assert_accurate(&a, &[1.0625; 39], &[1, 5, 39], SpectrumParams::connection);
 }
 
 /// Regression (found by `cargo fuzz run spectrum`): stored zero couplings joined vertices
@@ -300,31 +274,17 @@ fn negative_semidefinite_complex_components() {
 /// mixed; components now follow nonzero entries only.
 #[test]
 fn stored_zeros_do_not_join_components() {
-    use crate::sparse::Triplets;
-    let n = 27;
-    let mut t = Triplets::new(n, n);
-    let mut diag = alloc::vec![0.0; n];
-    for &(i, j, w) in &[
-        (15usize, 0usize, 0.0f64),
-        (0, 14, 6.75),
-        (12, 1, 0.0),
-        (2, 0, 0.0),
-        (12, 0, 0.0),
-        (11, 0, 0.0),
-    ] {
-        t.push(i, j, -w);
-        t.push(j, i, -w);
-        diag[i] += w;
-        diag[j] += w;
-    }
-    for (i, &d) in diag.iter().enumerate() {
-        t.push(i, i, d);
-    }
-    let a = t.into_csr();
-    let mut m = alloc::vec![1.0625; n];
+    let edges = [
+        (15, 0, 0.0, 0.0),
+        (0, 14, 6.75, 0.0),
+        (12, 1, 0.0, 0.0),
+        (2, 0, 0.0, 0.0),
+        (12, 0, 0.0, 0.0),
+        (11, 0, 0.0, 0.0),
+    ];
+    let a = graph_laplacian::<f64>(27, &edges);
+    let mut m = alloc::vec![1.0625; 27];
     m[0] = 1.0 + 147.0 / 16.0;
     m[1] = 1.0 + 91.0 / 16.0;
-    let e = generalized_smallest(&a, &m, &SpectrumParams::diffusionnet(11)).unwrap();
-    let (res, orth) = accuracy(&a, 1e-8, &m, &e);
-    assert!(res < 1e-8 && orth < 1e-10, "residual {res:e} orth {orth:e}");
+    assert_accurate(&a, &m, &[11], SpectrumParams::diffusionnet);
 }
