@@ -1,0 +1,745 @@
+//! General matrix multiply `C ← α·A·B + β·C` on strided views, cache-blocked and packed.
+//!
+//! The algorithm is the Goto/BLIS scheme: `B` is copied ("packed") one `KC × NC` block at a
+//! time into panels of `NR` columns, `A` one `MC × KC` block at a time into panels of `MR`
+//! rows, and a register-blocked *micro-kernel* multiplies one `MR × KC` panel by one
+//! `KC × NR` panel into an `MR × NR` tile of accumulators. The packed `B` block stays in
+//! the L2/L3 cache, the packed `A` block in L2, and the micro-kernel reads both
+//! sequentially, so the arithmetic units, not memory, set the speed.
+//!
+//! Any operand may be transposed for free: a [`MatRef`] carries a row stride and a column
+//! stride, and `A.t()` just swaps them; the packing routines read either layout.
+//!
+//! Micro-kernels (`f32`):
+//! - x86-64 AVX-512F: `12 × 32` (24 zmm accumulators, FMA with broadcast operands);
+//! - x86-64 AVX2 + FMA: `6 × 16` (12 ymm accumulators);
+//! - wasm32 `simd128`: `6 × 8` (multiply-add on `f32x4`);
+//! - portable: `4 × 4` in plain Rust (also the `f64` path, used for gradient checks).
+//!
+//! With the `std` feature the x86-64 kernel is chosen at run time from the CPU's features;
+//! without it, from the compile-time target features. The routine allocates nothing: the
+//! caller passes a packing buffer of [`gemm_req`] elements.
+
+use crate::error::{Error, Result};
+use crate::scalar::Real;
+
+/// Depth of one packed block (the shared dimension).
+const KC: usize = 256;
+/// Rows of one packed `A` block.
+const MC: usize = 192;
+/// Columns of one packed `B` block.
+const NC: usize = 1024;
+/// Largest micro-tile over all kernels (`MR · NR`).
+const MAX_TILE: usize = 12 * 32;
+
+/// A read-only matrix view: element `(i, j)` is `data[i·rs + j·cs]`.
+#[derive(Clone, Copy, Debug)]
+pub struct MatRef<'a, T> {
+    data: &'a [T],
+    rows: usize,
+    cols: usize,
+    rs: usize,
+    cs: usize,
+}
+
+impl<'a, T: Copy> MatRef<'a, T> {
+    /// A view with explicit strides; fails if an element would fall outside `data`.
+    pub fn new(data: &'a [T], rows: usize, cols: usize, rs: usize, cs: usize) -> Result<Self> {
+        if rows > 0 && cols > 0 {
+            let last = (rows - 1)
+                .checked_mul(rs)
+                .and_then(|r| (cols - 1).checked_mul(cs).and_then(|c| r.checked_add(c)));
+            match last {
+                Some(l) if l < data.len() => {}
+                _ => {
+                    return Err(Error::ShapeMismatch {
+                        what: "matrix view extent",
+                        expected: rows.saturating_mul(cols),
+                        got: data.len(),
+                    })
+                }
+            }
+        }
+        Ok(MatRef {
+            data,
+            rows,
+            cols,
+            rs,
+            cs,
+        })
+    }
+
+    /// A dense row-major `rows × cols` view.
+    pub fn row_major(data: &'a [T], rows: usize, cols: usize) -> Result<Self> {
+        Self::new(data, rows, cols, cols, 1)
+    }
+
+    /// The transposed view (no copy).
+    pub fn t(self) -> Self {
+        MatRef {
+            data: self.data,
+            rows: self.cols,
+            cols: self.rows,
+            rs: self.cs,
+            cs: self.rs,
+        }
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Element `(i, j)` (panics out of range; for tests and small helpers).
+    pub fn at(&self, i: usize, j: usize) -> T {
+        self.data[i * self.rs + j * self.cs]
+    }
+}
+
+/// A mutable row-major view with a row stride `ld ≥ cols`.
+#[derive(Debug)]
+pub struct MatMut<'a, T> {
+    data: &'a mut [T],
+    rows: usize,
+    cols: usize,
+    ld: usize,
+}
+
+impl<'a, T: Copy> MatMut<'a, T> {
+    /// A view of `rows × cols` elements with row stride `ld`.
+    pub fn new(data: &'a mut [T], rows: usize, cols: usize, ld: usize) -> Result<Self> {
+        if rows > 0 && cols > 0 {
+            let need = (rows - 1)
+                .checked_mul(ld)
+                .and_then(|r| r.checked_add(cols))
+                .ok_or(Error::InvalidParameter {
+                    what: "matrix view extent overflows",
+                })?;
+            if ld < cols || need > data.len() {
+                return Err(Error::ShapeMismatch {
+                    what: "output matrix extent",
+                    expected: need,
+                    got: data.len(),
+                });
+            }
+        }
+        Ok(MatMut {
+            data,
+            rows,
+            cols,
+            ld,
+        })
+    }
+
+    /// A dense row-major `rows × cols` view.
+    pub fn row_major(data: &'a mut [T], rows: usize, cols: usize) -> Result<Self> {
+        Self::new(data, rows, cols, cols)
+    }
+}
+
+/// A micro-kernel: `acc[MR × NR] = Σ_p a[p·MR + i] · b[p·NR + j]` over `kc` steps.
+///
+/// # Safety
+/// `a` must hold `kc·mr` elements, `b` `kc·nr`, `acc` `mr·nr`, and the CPU must support the
+/// instructions the kernel was compiled for.
+pub type MicroKernel<T> = unsafe fn(usize, *const T, *const T, *mut T);
+
+/// A micro-kernel and its tile shape.
+#[derive(Clone, Copy)]
+pub struct Kernel<T> {
+    /// Tile rows.
+    pub mr: usize,
+    /// Tile columns.
+    pub nr: usize,
+    /// The kernel itself.
+    pub f: MicroKernel<T>,
+    /// Name of the instruction set (for reports).
+    pub isa: &'static str,
+}
+
+/// Scalars the packed GEMM is implemented for.
+pub trait GemmScalar: Real {
+    /// The best micro-kernel for this CPU.
+    fn best_kernel() -> Kernel<Self>;
+    /// Every kernel this CPU can run (for tests and benchmarks).
+    fn available_kernels() -> alloc::vec::Vec<Kernel<Self>>;
+}
+
+/// Elements of packing workspace [`gemm`] needs (a constant).
+pub const fn gemm_req() -> usize {
+    MC * KC + KC * NC + MAX_TILE
+}
+
+/// `C ← α·A·B + β·C` with the fastest kernel for this CPU (`A`: m×k, `B`: k×n, `C`: m×n).
+///
+/// When `β = 0`, `C` is not read (it may hold NaN). `work` must hold [`gemm_req`] elements.
+pub fn gemm<T: GemmScalar>(
+    alpha: T,
+    a: MatRef<'_, T>,
+    b: MatRef<'_, T>,
+    beta: T,
+    c: MatMut<'_, T>,
+    work: &mut [T],
+) -> Result<()> {
+    gemm_with(T::best_kernel(), alpha, a, b, beta, c, work)
+}
+
+/// [`gemm`] with an explicit micro-kernel.
+pub fn gemm_with<T: GemmScalar>(
+    kernel: Kernel<T>,
+    alpha: T,
+    a: MatRef<'_, T>,
+    b: MatRef<'_, T>,
+    beta: T,
+    c: MatMut<'_, T>,
+    work: &mut [T],
+) -> Result<()> {
+    let (m, k, n) = (a.rows, a.cols, b.cols);
+    if b.rows != k {
+        return Err(Error::ShapeMismatch {
+            what: "gemm inner dimension",
+            expected: k,
+            got: b.rows,
+        });
+    }
+    if c.rows != m || c.cols != n {
+        return Err(Error::ShapeMismatch {
+            what: "gemm output shape",
+            expected: m * n,
+            got: c.rows * c.cols,
+        });
+    }
+    if work.len() < gemm_req() {
+        return Err(Error::ShapeMismatch {
+            what: "gemm workspace",
+            expected: gemm_req(),
+            got: work.len(),
+        });
+    }
+    if m == 0 || n == 0 {
+        return Ok(());
+    }
+    let ld = c.ld;
+    let cdata = c.data;
+    if k == 0 {
+        for i in 0..m {
+            for x in &mut cdata[i * ld..i * ld + n] {
+                *x = if beta == T::ZERO { T::ZERO } else { beta * *x };
+            }
+        }
+        return Ok(());
+    }
+    let (mr, nr) = (kernel.mr, kernel.nr);
+    let (ap, rest) = work.split_at_mut(MC * KC);
+    let (bp, rest) = rest.split_at_mut(KC * NC);
+    let acc = &mut rest[..mr * nr];
+    let mut jc = 0;
+    while jc < n {
+        let nc = NC.min(n - jc);
+        let mut pc = 0;
+        while pc < k {
+            let kc = KC.min(k - pc);
+            pack_b(&b, pc, kc, jc, nc, nr, bp);
+            let beta_eff = if pc == 0 { beta } else { T::ONE };
+            let mut ic = 0;
+            while ic < m {
+                let mc = MC.min(m - ic);
+                pack_a(&a, ic, mc, pc, kc, mr, ap);
+                let mut jr = 0;
+                while jr < nc {
+                    let nr_eff = nr.min(nc - jr);
+                    let bpanel = &bp[(jr / nr) * nr * kc..];
+                    let mut ir = 0;
+                    while ir < mc {
+                        let mr_eff = mr.min(mc - ir);
+                        let apanel = &ap[(ir / mr) * mr * kc..];
+                        // SAFETY: the panels hold kc·mr and kc·nr packed elements (the
+                        // packing zero-pads partial panels) and `acc` holds mr·nr; the
+                        // kernel was selected for this CPU.
+                        unsafe {
+                            (kernel.f)(kc, apanel.as_ptr(), bpanel.as_ptr(), acc.as_mut_ptr())
+                        };
+                        let row0 = ic + ir;
+                        let col0 = jc + jr;
+                        for i in 0..mr_eff {
+                            let crow = &mut cdata[(row0 + i) * ld + col0..][..nr_eff];
+                            let arow = &acc[i * nr..i * nr + nr_eff];
+                            if beta_eff == T::ZERO {
+                                for (x, &s) in crow.iter_mut().zip(arow) {
+                                    *x = alpha * s;
+                                }
+                            } else if beta_eff == T::ONE {
+                                for (x, &s) in crow.iter_mut().zip(arow) {
+                                    *x += alpha * s;
+                                }
+                            } else {
+                                for (x, &s) in crow.iter_mut().zip(arow) {
+                                    *x = alpha * s + beta_eff * *x;
+                                }
+                            }
+                        }
+                        ir += mr;
+                    }
+                    jr += nr;
+                }
+                ic += mc;
+            }
+            pc += kc;
+        }
+        jc += nc;
+    }
+    Ok(())
+}
+
+/// Packs `A[ic..ic+mc, pc..pc+kc]` into row panels of height `mr` (zero-padded).
+fn pack_a<T: Real>(
+    a: &MatRef<'_, T>,
+    ic: usize,
+    mc: usize,
+    pc: usize,
+    kc: usize,
+    mr: usize,
+    out: &mut [T],
+) {
+    let mut ir = 0;
+    let mut o = 0;
+    while ir < mc {
+        let h = mr.min(mc - ir);
+        let panel = &mut out[o..o + mr * kc];
+        if a.cs == 1 {
+            for i in 0..h {
+                let row = &a.data[(ic + ir + i) * a.rs + pc..][..kc];
+                for (p, &v) in row.iter().enumerate() {
+                    panel[p * mr + i] = v;
+                }
+            }
+        } else {
+            for p in 0..kc {
+                let base = (pc + p) * a.cs + (ic + ir) * a.rs;
+                for i in 0..h {
+                    panel[p * mr + i] = a.data[base + i * a.rs];
+                }
+            }
+        }
+        if h < mr {
+            for p in 0..kc {
+                for i in h..mr {
+                    panel[p * mr + i] = T::ZERO;
+                }
+            }
+        }
+        o += mr * kc;
+        ir += mr;
+    }
+}
+
+/// Packs `B[pc..pc+kc, jc..jc+nc]` into column panels of width `nr` (zero-padded).
+fn pack_b<T: Real>(
+    b: &MatRef<'_, T>,
+    pc: usize,
+    kc: usize,
+    jc: usize,
+    nc: usize,
+    nr: usize,
+    out: &mut [T],
+) {
+    let mut jr = 0;
+    let mut o = 0;
+    while jr < nc {
+        let w = nr.min(nc - jr);
+        let panel = &mut out[o..o + nr * kc];
+        if b.cs == 1 {
+            for p in 0..kc {
+                let src = &b.data[(pc + p) * b.rs + jc + jr..][..w];
+                let dst = &mut panel[p * nr..p * nr + nr];
+                dst[..w].copy_from_slice(src);
+                for x in &mut dst[w..] {
+                    *x = T::ZERO;
+                }
+            }
+        } else {
+            for p in 0..kc {
+                for j in 0..w {
+                    panel[p * nr + j] = b.data[(pc + p) * b.rs + (jc + jr + j) * b.cs];
+                }
+                for j in w..nr {
+                    panel[p * nr + j] = T::ZERO;
+                }
+            }
+        }
+        o += nr * kc;
+        jr += nr;
+    }
+}
+
+/// The portable `4 × 4` kernel.
+///
+/// # Safety
+/// See [`MicroKernel`].
+unsafe fn kernel_portable<T: Real>(kc: usize, a: *const T, b: *const T, acc: *mut T) {
+    const MR: usize = 4;
+    const NR: usize = 4;
+    let mut c = [[T::ZERO; NR]; MR];
+    // SAFETY: the caller guarantees kc·MR and kc·NR readable elements.
+    let (a, b) = unsafe {
+        (
+            core::slice::from_raw_parts(a, kc * MR),
+            core::slice::from_raw_parts(b, kc * NR),
+        )
+    };
+    for p in 0..kc {
+        let ap = &a[p * MR..p * MR + MR];
+        let bp = &b[p * NR..p * NR + NR];
+        for i in 0..MR {
+            for j in 0..NR {
+                c[i][j] += ap[i] * bp[j];
+            }
+        }
+    }
+    for i in 0..MR {
+        for j in 0..NR {
+            // SAFETY: acc holds MR·NR elements.
+            unsafe { *acc.add(i * NR + j) = c[i][j] };
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use core::arch::x86_64::*;
+
+    /// AVX-512F `12 × 32` kernel.
+    ///
+    /// # Safety
+    /// See [`super::MicroKernel`]; the CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn kernel_avx512(kc: usize, a: *const f32, b: *const f32, acc: *mut f32) {
+        const MR: usize = 12;
+        let mut c0 = [_mm512_setzero_ps(); MR];
+        let mut c1 = [_mm512_setzero_ps(); MR];
+        let (mut a, mut b) = (a, b);
+        for _ in 0..kc {
+            // SAFETY: the caller guarantees kc·12 elements of `a` and kc·32 of `b`.
+            unsafe {
+                let b0 = _mm512_loadu_ps(b);
+                let b1 = _mm512_loadu_ps(b.add(16));
+                for i in 0..MR {
+                    let ai = _mm512_set1_ps(*a.add(i));
+                    c0[i] = _mm512_fmadd_ps(ai, b0, c0[i]);
+                    c1[i] = _mm512_fmadd_ps(ai, b1, c1[i]);
+                }
+                a = a.add(MR);
+                b = b.add(32);
+            }
+        }
+        for i in 0..MR {
+            // SAFETY: acc holds 12·32 elements.
+            unsafe {
+                _mm512_storeu_ps(acc.add(i * 32), c0[i]);
+                _mm512_storeu_ps(acc.add(i * 32 + 16), c1[i]);
+            }
+        }
+    }
+
+    /// AVX2 + FMA `6 × 16` kernel.
+    ///
+    /// # Safety
+    /// See [`super::MicroKernel`]; the CPU must support AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub unsafe fn kernel_avx2(kc: usize, a: *const f32, b: *const f32, acc: *mut f32) {
+        const MR: usize = 6;
+        let mut c0 = [_mm256_setzero_ps(); MR];
+        let mut c1 = [_mm256_setzero_ps(); MR];
+        let (mut a, mut b) = (a, b);
+        for _ in 0..kc {
+            // SAFETY: the caller guarantees kc·6 elements of `a` and kc·16 of `b`.
+            unsafe {
+                let b0 = _mm256_loadu_ps(b);
+                let b1 = _mm256_loadu_ps(b.add(8));
+                for i in 0..MR {
+                    let ai = _mm256_set1_ps(*a.add(i));
+                    c0[i] = _mm256_fmadd_ps(ai, b0, c0[i]);
+                    c1[i] = _mm256_fmadd_ps(ai, b1, c1[i]);
+                }
+                a = a.add(MR);
+                b = b.add(16);
+            }
+        }
+        for i in 0..MR {
+            // SAFETY: acc holds 6·16 elements.
+            unsafe {
+                _mm256_storeu_ps(acc.add(i * 16), c0[i]);
+                _mm256_storeu_ps(acc.add(i * 16 + 8), c1[i]);
+            }
+        }
+    }
+}
+
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+mod wasm {
+    use core::arch::wasm32::*;
+
+    /// wasm `simd128` `6 × 8` kernel.
+    ///
+    /// # Safety
+    /// See [`super::MicroKernel`].
+    pub unsafe fn kernel_simd128(kc: usize, a: *const f32, b: *const f32, acc: *mut f32) {
+        const MR: usize = 6;
+        let mut c0 = [f32x4_splat(0.0); MR];
+        let mut c1 = [f32x4_splat(0.0); MR];
+        let (mut a, mut b) = (a, b);
+        for _ in 0..kc {
+            // SAFETY: the caller guarantees kc·6 elements of `a` and kc·8 of `b`.
+            unsafe {
+                let b0 = v128_load(b as *const v128);
+                let b1 = v128_load(b.add(4) as *const v128);
+                for i in 0..MR {
+                    let ai = f32x4_splat(*a.add(i));
+                    c0[i] = f32x4_add(c0[i], f32x4_mul(ai, b0));
+                    c1[i] = f32x4_add(c1[i], f32x4_mul(ai, b1));
+                }
+                a = a.add(MR);
+                b = b.add(8);
+            }
+        }
+        for i in 0..MR {
+            // SAFETY: acc holds 6·8 elements.
+            unsafe {
+                v128_store(acc.add(i * 8) as *mut v128, c0[i]);
+                v128_store(acc.add(i * 8 + 4) as *mut v128, c1[i]);
+            }
+        }
+    }
+}
+
+fn portable<T: Real>() -> Kernel<T> {
+    Kernel {
+        mr: 4,
+        nr: 4,
+        f: kernel_portable::<T>,
+        isa: "portable",
+    }
+}
+
+#[allow(unreachable_code)]
+fn f32_kernels() -> alloc::vec::Vec<Kernel<f32>> {
+    let mut v = alloc::vec::Vec::new();
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[cfg(feature = "std")]
+        let (avx512, avx2) = (
+            std::is_x86_feature_detected!("avx512f"),
+            std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"),
+        );
+        #[cfg(not(feature = "std"))]
+        let (avx512, avx2) = (
+            cfg!(target_feature = "avx512f"),
+            cfg!(all(target_feature = "avx2", target_feature = "fma")),
+        );
+        if avx512 {
+            v.push(Kernel {
+                mr: 12,
+                nr: 32,
+                f: x86::kernel_avx512 as MicroKernel<f32>,
+                isa: "avx512f",
+            });
+        }
+        if avx2 {
+            v.push(Kernel {
+                mr: 6,
+                nr: 16,
+                f: x86::kernel_avx2 as MicroKernel<f32>,
+                isa: "avx2+fma",
+            });
+        }
+    }
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    v.push(Kernel {
+        mr: 6,
+        nr: 8,
+        f: wasm::kernel_simd128 as MicroKernel<f32>,
+        isa: "wasm-simd128",
+    });
+    v.push(portable());
+    v
+}
+
+impl GemmScalar for f32 {
+    fn best_kernel() -> Kernel<f32> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[cfg(feature = "std")]
+            {
+                if std::is_x86_feature_detected!("avx512f") {
+                    return Kernel {
+                        mr: 12,
+                        nr: 32,
+                        f: x86::kernel_avx512 as MicroKernel<f32>,
+                        isa: "avx512f",
+                    };
+                }
+                if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                    return Kernel {
+                        mr: 6,
+                        nr: 16,
+                        f: x86::kernel_avx2 as MicroKernel<f32>,
+                        isa: "avx2+fma",
+                    };
+                }
+            }
+        }
+        f32_kernels()[0]
+    }
+
+    fn available_kernels() -> alloc::vec::Vec<Kernel<f32>> {
+        f32_kernels()
+    }
+}
+
+impl GemmScalar for f64 {
+    fn best_kernel() -> Kernel<f64> {
+        portable()
+    }
+
+    fn available_kernels() -> alloc::vec::Vec<Kernel<f64>> {
+        alloc::vec![portable()]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+    use alloc::vec::Vec;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    fn check<T: GemmScalar>(tol: f64) {
+        let mut seed = 7u64;
+        let mut work = vec![T::ZERO; gemm_req()];
+        // Shapes that cross every block boundary and tile edge.
+        for &(m, k, n) in &[
+            (1, 1, 1),
+            (5, 3, 7),
+            (13, 300, 33),
+            (200, 17, 40),
+            (37, 513, 130),
+            (3, 0, 4),
+        ] {
+            for &(ta, tb) in &[(false, false), (true, false), (false, true), (true, true)] {
+                let adata: Vec<T> = (0..m * k).map(|_| T::from_f64(lcg(&mut seed))).collect();
+                let bdata: Vec<T> = (0..k * n).map(|_| T::from_f64(lcg(&mut seed))).collect();
+                let a = if ta {
+                    MatRef::row_major(&adata, k, m).unwrap().t()
+                } else {
+                    MatRef::row_major(&adata, m, k).unwrap()
+                };
+                let b = if tb {
+                    MatRef::row_major(&bdata, n, k).unwrap().t()
+                } else {
+                    MatRef::row_major(&bdata, k, n).unwrap()
+                };
+                let ld = n + 3;
+                let c0: Vec<T> = (0..m * ld).map(|_| T::from_f64(lcg(&mut seed))).collect();
+                for kern in T::available_kernels() {
+                    for &(alpha, beta) in &[(1.0, 0.0), (0.5, 1.0), (-2.0, 0.25)] {
+                        let mut c = c0.clone();
+                        gemm_with(
+                            kern,
+                            T::from_f64(alpha),
+                            a,
+                            b,
+                            T::from_f64(beta),
+                            MatMut::new(&mut c, m, n, ld).unwrap(),
+                            &mut work,
+                        )
+                        .unwrap();
+                        for i in 0..m {
+                            for j in 0..n {
+                                let mut s = 0.0;
+                                for p in 0..k {
+                                    s += a.at(i, p).to_f64() * b.at(p, j).to_f64();
+                                }
+                                let want = alpha * s + beta * c0[i * ld + j].to_f64();
+                                let got = c[i * ld + j].to_f64();
+                                assert!(
+                                    (got - want).abs() <= tol * (1.0 + k as f64),
+                                    "{} m{m} k{k} n{n} ta{ta} tb{tb}: {got} vs {want}",
+                                    kern.isa
+                                );
+                            }
+                            // Padding columns untouched.
+                            for j in n..ld {
+                                assert_eq!(c[i * ld + j], c0[i * ld + j]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn gemm_matches_naive_f64() {
+        check::<f64>(1e-14);
+    }
+
+    #[test]
+    fn gemm_matches_naive_f32_all_kernels() {
+        check::<f32>(1e-5);
+    }
+
+    #[test]
+    fn beta_zero_ignores_nan() {
+        let a = [1.0f32, 2.0];
+        let b = [3.0f32, 4.0];
+        let mut c = [f32::NAN; 4];
+        let mut work = vec![0.0f32; gemm_req()];
+        gemm(
+            1.0,
+            MatRef::row_major(&a, 2, 1).unwrap(),
+            MatRef::row_major(&b, 1, 2).unwrap(),
+            0.0,
+            MatMut::row_major(&mut c, 2, 2).unwrap(),
+            &mut work,
+        )
+        .unwrap();
+        assert_eq!(c, [3.0, 4.0, 6.0, 8.0]);
+    }
+
+    #[test]
+    fn bad_shapes_are_errors() {
+        let a = [0.0f64; 6];
+        assert!(MatRef::row_major(&a, 3, 3).is_err());
+        let mut c = [0.0f64; 4];
+        let mut work = vec![0.0f64; gemm_req()];
+        let r = gemm(
+            1.0,
+            MatRef::row_major(&a, 2, 3).unwrap(),
+            MatRef::row_major(&a, 2, 3).unwrap(),
+            0.0,
+            MatMut::row_major(&mut c, 2, 2).unwrap(),
+            &mut work,
+        );
+        assert!(r.is_err());
+        assert!(gemm(
+            1.0,
+            MatRef::row_major(&a, 2, 3).unwrap(),
+            MatRef::row_major(&a, 3, 2).unwrap(),
+            0.0,
+            MatMut::row_major(&mut c, 2, 2).unwrap(),
+            &mut work[..10],
+        )
+        .is_err());
+    }
+}
