@@ -21,6 +21,8 @@ pub enum Format {
     Npy,
     /// NumPy archive (`.npz`, a ZIP of `.npy` members).
     Npz,
+    /// Hugging Face safetensors (`.safetensors`).
+    Safetensors,
 }
 
 impl Format {
@@ -33,6 +35,7 @@ impl Format {
             Format::Stl => "STL",
             Format::Npy => "NPY",
             Format::Npz => "NPZ",
+            Format::Safetensors => "safetensors",
         }
     }
 }

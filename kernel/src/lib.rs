@@ -18,7 +18,10 @@
 //!   NumPy `.npy`/`.npz` containers;
 //! - [`geometry`]: the operators DUO-FM precomputes per shape (cotan Laplacian, masses,
 //!   normals and tangent frames, DiffusionNet gradients, the vector-heat connection
-//!   Laplacian and the complex 1-ring gradient).
+//!   Laplacian and the complex 1-ring gradient);
+//! - [`correspondence`]: vertex maps and their evaluation (exact k-d tree nearest
+//!   neighbours, Dijkstra geodesics on the edge graph, `.vts` ground truth, geodesic
+//!   error and mirror fraction).
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
@@ -27,12 +30,15 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod correspondence;
 pub mod dense;
+pub mod descriptors;
 pub mod eigen;
 pub mod error;
 pub mod geometry;
 pub mod io;
 pub mod mesh;
+pub mod nn;
 pub mod scalar;
 pub mod sparse;
 

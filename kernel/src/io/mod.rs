@@ -12,6 +12,8 @@
 //! | OBJ | `v` (extra colour columns), `f` with `v/vt/vn`, negative indices, polygons | yes, optionally with vertex colours |
 //! | PLY | ascii, binary little/big endian, any property order and type, `vertex_indices`/`vertex_index` | binary little endian with vertex colours |
 //! | STL | ascii and binary (vertices welded by exact position) | — |
+//!
+//! Containers: [`npy`]/[`npz`] (NumPy) and [`safetensors`] (network weights).
 
 mod lex;
 pub mod npy;
@@ -19,6 +21,8 @@ pub mod npz;
 mod obj;
 mod off;
 mod ply;
+pub mod safetensors;
+pub mod shape_npz;
 mod stl;
 
 pub use obj::{read_obj, write_obj};

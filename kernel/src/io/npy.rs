@@ -3,7 +3,8 @@
 //! Layout: magic `\x93NUMPY`, major and minor version bytes, a little-endian header
 //! length (`u16` for 1.0, `u32` for 2.0/3.0), an ASCII Python dict
 //! `{'descr': '<f8', 'fortran_order': False, 'shape': (n, 3), }` padded with spaces and
-//! a newline to a multiple of 64 bytes, then the raw C-order data.
+//! a newline to a multiple of 64 bytes, then the raw data (C order; `fortran_order: True`
+//! arrays are reordered to C order when read).
 //! Supported dtypes: `f8`, `f4`, `i8`, `i4`, `u1`, `c16` (either byte order when read).
 
 use crate::error::{Error, Format, ParseErrorKind, Result};
@@ -194,9 +195,7 @@ impl NpyArray {
             .and_then(|d| d.split('\'').next())
             .ok_or(e(ParseErrorKind::BadHeader))?;
         let fortran = field("'fortran_order'").ok_or(e(ParseErrorKind::BadHeader))?;
-        if fortran.starts_with("True") {
-            return Err(e(ParseErrorKind::Unsupported("fortran_order arrays")));
-        }
+        let fortran = fortran.starts_with("True");
         let shape_s = field("'shape'").ok_or(e(ParseErrorKind::BadHeader))?;
         let shape_s = shape_s
             .strip_prefix('(')
@@ -284,6 +283,43 @@ impl NpyArray {
             ),
             _ => NpyData::U8(body[..count].to_vec()),
         };
+        let data = if fortran && shape.len() > 1 {
+            match data {
+                NpyData::F64(v) => NpyData::F64(fortran_to_c(&v, &shape)),
+                NpyData::F32(v) => NpyData::F32(fortran_to_c(&v, &shape)),
+                NpyData::I64(v) => NpyData::I64(fortran_to_c(&v, &shape)),
+                NpyData::I32(v) => NpyData::I32(fortran_to_c(&v, &shape)),
+                NpyData::U8(v) => NpyData::U8(fortran_to_c(&v, &shape)),
+                NpyData::C128(v) => NpyData::C128(fortran_to_c(&v, &shape)),
+            }
+        } else {
+            data
+        };
         NpyArray::new(shape, data)
     }
+}
+
+/// Reorders column-major (`fortran_order`) data into row-major order.
+fn fortran_to_c<T: Copy>(v: &[T], shape: &[usize]) -> Vec<T> {
+    let d = shape.len();
+    // Fortran strides: axis 0 fastest.
+    let mut fstride = alloc::vec![1usize; d];
+    for a in 1..d {
+        fstride[a] = fstride[a - 1] * shape[a - 1];
+    }
+    let mut out = Vec::with_capacity(v.len());
+    let mut idx = alloc::vec![0usize; d];
+    for _ in 0..v.len() {
+        let f: usize = idx.iter().zip(&fstride).map(|(i, s)| i * s).sum();
+        out.push(v[f]);
+        // Advance the C-order multi-index (last axis fastest).
+        for a in (0..d).rev() {
+            idx[a] += 1;
+            if idx[a] < shape[a] {
+                break;
+            }
+            idx[a] = 0;
+        }
+    }
+    out
 }

@@ -163,3 +163,22 @@ fn separator_only_lines_are_errors_not_panics() {
         let _ = read_stl(src, &lim());
     }
 }
+
+#[test]
+fn npy_fortran_order_is_reordered() {
+    // np.asfortranarray(np.arange(6.).reshape(2, 3)) stores 0 3 1 4 2 5.
+    let dict = "{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }";
+    let mut h = dict.to_string();
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend_from_slice(&(h.len() as u16).to_le_bytes());
+    b.extend_from_slice(h.as_bytes());
+    for v in [0.0f64, 3.0, 1.0, 4.0, 2.0, 5.0] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    let a = crate::io::npy::NpyArray::from_bytes(&b).unwrap();
+    assert_eq!(a.to_f64().unwrap(), vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
+}

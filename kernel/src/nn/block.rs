@@ -1,0 +1,318 @@
+//! One DiffusionNet block, forward and backward:
+//! ```text
+//! x_d  = diffusion(x)                     (learned spectral diffusion)
+//! g    = gradient_features(x_d)           (tanh of complex-linear gradient products)
+//! h    = [x, x_d, g]                       (n × 3C, never materialised: the first MLP
+//!                                           layer reads its three parts)
+//! y    = Lin(3C→H₁) ReLU Drop Lin(H₁→H₂) ReLU Drop … Lin(→C)
+//! out  = y + x                             (residual)
+//! ```
+//! Dropout (probability `p`, scaling kept units by `1/(1−p)` as PyTorch does) sits before
+//! every MLP linear layer but the first, and only in training mode.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::error::Result;
+use crate::nn::rng::Rng;
+use crate::nn::{diffusion, gradient_features, linear, NnFloat, ShapeInput};
+
+/// Where one block's parameters live in the flat parameter vector.
+#[derive(Clone, Debug)]
+pub struct BlockLayout {
+    /// Offset of `diffusion.diffusion_time` (`C`).
+    pub time: usize,
+    /// Offset of `gradient_features.A_re.weight` (`C × C`), followed directly by
+    /// `A_im.weight`.
+    pub a: usize,
+    /// MLP layers: (weight offset, out, in); the bias (`out`) follows the weight.
+    pub mlp: Vec<(usize, usize, usize)>,
+}
+
+/// Activations one block keeps for its backward pass (sized for `n` vertices).
+#[derive(Clone, Debug, Default)]
+pub struct BlockTape<T> {
+    /// Block input `x`, `n × C`.
+    pub x: Vec<T>,
+    /// Diffused features `x_d`, `n × C`.
+    pub xd: Vec<T>,
+    /// Gradient features `g`, `n × C`.
+    pub g: Vec<T>,
+    /// Spectral coefficients `Φᵀ M x`, `k × C`.
+    pub xs: Vec<T>,
+    /// `[∇_x x_d; ∇_y x_d]`, `2n × C`.
+    pub gxy: Vec<T>,
+    /// `[g_x; g_y] W_catᵀ`, `2n × 2C`.
+    pub y: Vec<T>,
+    /// Post-ReLU activations of the hidden MLP layers.
+    pub act: Vec<Vec<T>>,
+    /// Dropout masks (`0` or `1/(1−p)`) of the hidden layers (empty in eval mode).
+    pub mask: Vec<Vec<T>>,
+    /// Inputs of the MLP layers after the first (`act ⊙ mask`).
+    pub dropped: Vec<Vec<T>>,
+}
+
+/// Scratch shared by all blocks (sized for `n` vertices).
+#[derive(Clone, Debug, Default)]
+pub struct Scratch<T> {
+    /// `n × C`.
+    pub nc: Vec<T>,
+    /// `k × C`.
+    pub ks: Vec<T>,
+    /// `∂x_d`, `n × C`.
+    pub dxd: Vec<T>,
+    /// `∂g`, `n × C`.
+    pub dg: Vec<T>,
+    /// `2n × 2C`.
+    pub dy: Vec<T>,
+    /// `2n × C`.
+    pub dgxy: Vec<T>,
+    /// Two `n × max(H)` gradient buffers.
+    pub dh: [Vec<T>; 2],
+    /// GEMM packing buffer.
+    pub work: Vec<T>,
+}
+
+fn grow<T: NnFloat>(v: &mut Vec<T>, len: usize) {
+    if v.len() < len {
+        v.resize(len, T::ZERO);
+    }
+}
+
+impl<T: NnFloat> BlockTape<T> {
+    /// Makes room for `n` vertices and `k` eigenpairs (grows only).
+    pub fn prepare(&mut self, n: usize, k: usize, c: usize, hidden: &[usize], train: bool) {
+        grow(&mut self.x, n * c);
+        grow(&mut self.xd, n * c);
+        grow(&mut self.g, n * c);
+        grow(&mut self.xs, k * c);
+        grow(&mut self.gxy, 2 * n * c);
+        grow(&mut self.y, 4 * n * c);
+        if self.act.len() != hidden.len() {
+            self.act = vec![Vec::new(); hidden.len()];
+            self.mask = vec![Vec::new(); hidden.len()];
+            self.dropped = vec![Vec::new(); hidden.len()];
+        }
+        for (l, &h) in hidden.iter().enumerate() {
+            grow(&mut self.act[l], n * h);
+            grow(&mut self.dropped[l], n * h);
+            if train {
+                grow(&mut self.mask[l], n * h);
+            }
+        }
+    }
+}
+
+impl<T: NnFloat> Scratch<T> {
+    /// Makes room for `n` vertices (grows only).
+    pub fn prepare(&mut self, n: usize, k: usize, c: usize, hmax: usize) {
+        grow(&mut self.nc, n * c);
+        grow(&mut self.ks, k * c);
+        grow(&mut self.dxd, n * c);
+        grow(&mut self.dg, n * c);
+        grow(&mut self.dy, 4 * n * c);
+        grow(&mut self.dgxy, 2 * n * c);
+        for d in &mut self.dh {
+            grow(d, n * hmax.max(c));
+        }
+        grow(&mut self.work, crate::dense::gemm_req());
+    }
+}
+
+/// Forward of one block. The block input is `tape.x` (already written); the output goes
+/// to `out` (`n × C`). `dropout` is `Some((p, rng))` in training mode.
+#[allow(clippy::too_many_arguments)]
+pub fn forward<T: NnFloat>(
+    s: &ShapeInput<T>,
+    params: &[T],
+    lay: &BlockLayout,
+    c: usize,
+    tape: &mut BlockTape<T>,
+    scratch: &mut Scratch<T>,
+    mut dropout: Option<(f64, &mut Rng)>,
+    out: &mut [T],
+) -> Result<()> {
+    let n = s.n;
+    let times = &params[lay.time..lay.time + c];
+    diffusion::forward(
+        s,
+        times,
+        &tape.x,
+        c,
+        c,
+        &mut tape.xs,
+        &mut tape.xd,
+        c,
+        &mut scratch.nc,
+        &mut scratch.ks,
+        &mut scratch.work,
+    )?;
+    let wcat = &params[lay.a..lay.a + 2 * c * c];
+    gradient_features::forward(
+        s,
+        wcat,
+        &tape.xd,
+        c,
+        c,
+        &mut tape.gxy,
+        &mut tape.y,
+        &mut tape.g,
+        c,
+        &mut scratch.work,
+    )?;
+    let nl = lay.mlp.len();
+    for (l, &(wo, o, i)) in lay.mlp.iter().enumerate() {
+        let w = &params[wo..wo + o * i];
+        let b = &params[wo + o * i..wo + o * i + o];
+        let (prev, here) = tape.dropped.split_at_mut(l);
+        let cat = [(&tape.x[..], c), (&tape.xd[..], c), (&tape.g[..], c)];
+        let single = if l > 0 {
+            [(&prev[l - 1][..], i)]
+        } else {
+            [(&tape.x[..], 0)]
+        };
+        let parts: &[linear::Part<'_, T>] = if l == 0 { &cat } else { &single };
+        if l + 1 < nl {
+            let act = &mut tape.act;
+            linear::forward(parts, n, w, Some(b), o, i, &mut act[l], &mut scratch.work)?;
+            let a = &mut act[l][..n * o];
+            for v in a.iter_mut() {
+                *v = v.max(T::ZERO);
+            }
+            let d = &mut here[0][..n * o];
+            match dropout.as_mut() {
+                Some((p, rng)) => {
+                    let keep = T::from_f64(1.0 / (1.0 - *p));
+                    let m = &mut tape.mask[l][..n * o];
+                    for ((mv, dv), &av) in m.iter_mut().zip(d.iter_mut()).zip(a.iter()) {
+                        *mv = if rng.uniform() >= *p { keep } else { T::ZERO };
+                        *dv = av * *mv;
+                    }
+                }
+                None => d.copy_from_slice(a),
+            }
+        } else {
+            linear::forward(parts, n, w, Some(b), o, i, out, &mut scratch.work)?;
+        }
+    }
+    for (o, &x) in out[..n * c].iter_mut().zip(&tape.x[..n * c]) {
+        *o += x;
+    }
+    Ok(())
+}
+
+/// Backward of one block from `dout` (`n × C`): accumulates parameter gradients into
+/// `grads` (same layout as `params`) and writes `∂x_in` into `dx` (`n × C`).
+#[allow(clippy::too_many_arguments)]
+pub fn backward<T: NnFloat>(
+    s: &ShapeInput<T>,
+    params: &[T],
+    lay: &BlockLayout,
+    c: usize,
+    tape: &BlockTape<T>,
+    train: bool,
+    scratch: &mut Scratch<T>,
+    dout: &[T],
+    grads: &mut [T],
+    dx: &mut [T],
+) -> Result<()> {
+    let n = s.n;
+    let nl = lay.mlp.len();
+    // MLP, last layer first. `cur` holds ∂(layer output).
+    let [dh0, dh1] = &mut scratch.dh;
+    let (mut cur, mut nxt) = (dh0, dh1);
+    cur[..n * c].copy_from_slice(&dout[..n * c]);
+    for l in (0..nl).rev() {
+        let (wo, o, i) = lay.mlp[l];
+        let w = &params[wo..wo + o * i];
+        let (dw, db) = grads[wo..wo + o * i + o].split_at_mut(o * i);
+        if l > 0 {
+            let parts = [(&tape.dropped[l - 1][..], i)];
+            linear::backward(
+                &parts,
+                n,
+                w,
+                o,
+                i,
+                cur,
+                dw,
+                db,
+                &mut [Some(&mut nxt[..])],
+                false,
+                &mut scratch.work,
+            )?;
+            // Through dropout and ReLU of hidden layer l−1.
+            let a = &tape.act[l - 1][..n * i];
+            let d = &mut nxt[..n * i];
+            if train {
+                for ((dv, &av), &mv) in d.iter_mut().zip(a).zip(&tape.mask[l - 1][..n * i]) {
+                    *dv = if av > T::ZERO { *dv * mv } else { T::ZERO };
+                }
+            } else {
+                for (dv, &av) in d.iter_mut().zip(a) {
+                    if av <= T::ZERO {
+                        *dv = T::ZERO;
+                    }
+                }
+            }
+            core::mem::swap(&mut cur, &mut nxt);
+        } else {
+            let parts = [(&tape.x[..], c), (&tape.xd[..], c), (&tape.g[..], c)];
+            linear::backward(
+                &parts,
+                n,
+                w,
+                o,
+                i,
+                cur,
+                dw,
+                db,
+                &mut [
+                    Some(&mut dx[..n * c]),
+                    Some(&mut scratch.dxd[..]),
+                    Some(&mut scratch.dg[..]),
+                ],
+                false,
+                &mut scratch.work,
+            )?;
+        }
+    }
+    // Residual.
+    for (d, &g) in dx[..n * c].iter_mut().zip(&dout[..n * c]) {
+        *d += g;
+    }
+    // Gradient features: ∂g adds into ∂x_d.
+    let wcat = &params[lay.a..lay.a + 2 * c * c];
+    gradient_features::backward(
+        s,
+        wcat,
+        &tape.gxy,
+        &tape.y,
+        &tape.g,
+        c,
+        &scratch.dg,
+        c,
+        c,
+        &mut grads[lay.a..lay.a + 2 * c * c],
+        &mut scratch.dxd,
+        c,
+        &mut scratch.dy,
+        &mut scratch.dgxy,
+        &mut scratch.work,
+    )?;
+    let times = &params[lay.time..lay.time + c];
+    diffusion::backward(
+        s,
+        times,
+        &tape.xs,
+        c,
+        &scratch.dxd,
+        c,
+        &mut grads[lay.time..lay.time + c],
+        dx,
+        c,
+        &mut scratch.ks,
+        &mut scratch.nc,
+        &mut scratch.work,
+    )
+}

@@ -1,0 +1,132 @@
+//! Learned spectral diffusion (DiffusionNet's `LearnedTimeDiffusion`, spectral mode).
+//!
+//! Per channel `c` with diffusion time `t_c` (clamped below at `1e-8`, as the reference
+//! clamps the parameter in place before every forward):
+//! ```text
+//! x_s  = Φᵀ (M x)                       (k × C spectral coefficients)
+//! x_d  = Φ (e^{−λ t} ⊙ x_s)              (n × C)
+//! ```
+//! Backward, from `∂x_d`: `∂S = Φᵀ ∂x_d`, `∂t_c = −Σ_k λ_k e^{−λ_k t_c} x_s[k,c] ∂S[k,c]`,
+//! `∂x = M Φ (e^{−λ t} ⊙ ∂S)`.
+
+use crate::dense::{gemm, MatMut, MatRef};
+use crate::error::Result;
+use crate::nn::{NnFloat, ShapeInput};
+
+/// Lower clamp of the diffusion times.
+pub const MIN_TIME: f64 = 1e-8;
+
+#[inline]
+fn clamp<T: NnFloat>(t: T) -> T {
+    t.max(T::from_f64(MIN_TIME))
+}
+
+/// Forward. `x` is `n × c` with row stride `ldx`; `xs` (`k × c`) receives the spectral
+/// coefficients (kept for the backward pass); `xd` (stride `ldd`) the diffused features.
+/// `mx` (`n × c`) and `ks` (`k × c`) are scratch.
+#[allow(clippy::too_many_arguments)]
+pub fn forward<T: NnFloat>(
+    s: &ShapeInput<T>,
+    times: &[T],
+    x: &[T],
+    ldx: usize,
+    c: usize,
+    xs: &mut [T],
+    xd: &mut [T],
+    ldd: usize,
+    mx: &mut [T],
+    ks: &mut [T],
+    work: &mut [T],
+) -> Result<()> {
+    let (n, k) = (s.n, s.k);
+    for i in 0..n {
+        let m = s.mass[i];
+        for (o, &v) in mx[i * c..i * c + c]
+            .iter_mut()
+            .zip(&x[i * ldx..i * ldx + c])
+        {
+            *o = m * v;
+        }
+    }
+    let phi = MatRef::row_major(&s.evecs, n, k)?;
+    gemm(
+        T::ONE,
+        phi.t(),
+        MatRef::row_major(&mx[..n * c], n, c)?,
+        T::ZERO,
+        MatMut::row_major(&mut xs[..k * c], k, c)?,
+        work,
+    )?;
+    for q in 0..k {
+        let lam = s.evals[q];
+        for ch in 0..c {
+            ks[q * c + ch] = (-(lam * clamp(times[ch]))).exp() * xs[q * c + ch];
+        }
+    }
+    gemm(
+        T::ONE,
+        phi,
+        MatRef::row_major(&ks[..k * c], k, c)?,
+        T::ZERO,
+        MatMut::new(xd, n, c, ldd)?,
+        work,
+    )
+}
+
+/// Backward. Accumulates `∂t` into `dtimes` and `∂x` into `dx` (stride `lddx`).
+/// `ks` (`k × c`) and `nc` (`n × c`) are scratch.
+#[allow(clippy::too_many_arguments)]
+pub fn backward<T: NnFloat>(
+    s: &ShapeInput<T>,
+    times: &[T],
+    xs: &[T],
+    c: usize,
+    dxd: &[T],
+    lddxd: usize,
+    dtimes: &mut [T],
+    dx: &mut [T],
+    lddx: usize,
+    ks: &mut [T],
+    nc: &mut [T],
+    work: &mut [T],
+) -> Result<()> {
+    let (n, k) = (s.n, s.k);
+    let phi = MatRef::row_major(&s.evecs, n, k)?;
+    gemm(
+        T::ONE,
+        phi.t(),
+        MatRef::new(dxd, n, c, lddxd, 1)?,
+        T::ZERO,
+        MatMut::row_major(&mut ks[..k * c], k, c)?,
+        work,
+    )?;
+    for q in 0..k {
+        let lam = s.evals[q];
+        for ch in 0..c {
+            let coef = (-(lam * clamp(times[ch]))).exp();
+            let ds = ks[q * c + ch];
+            // The gradient is taken at the clamped time, as in the reference (which
+            // clamps the parameter itself before the forward pass).
+            dtimes[ch] -= lam * coef * xs[q * c + ch] * ds;
+            ks[q * c + ch] = coef * ds;
+        }
+    }
+    gemm(
+        T::ONE,
+        phi,
+        MatRef::row_major(&ks[..k * c], k, c)?,
+        T::ZERO,
+        MatMut::row_major(&mut nc[..n * c], n, c)?,
+        work,
+    )?;
+    for i in 0..n {
+        let m = s.mass[i];
+        for (o, &v) in dx[i * lddx..i * lddx + c]
+            .iter_mut()
+            .zip(&nc[i * c..i * c + c])
+        {
+            *o += m * v;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,85 @@
+//! DiffusionNet (Sharp et al., ACM TOG 2022) exactly as DUO-FM instantiates it, with a
+//! hand-written backward pass for every layer, and the Adam optimiser.
+//!
+//! Each layer keeps its forward and backward side by side in one file:
+//! - [`linear`]: `Y = X Wᵀ + b` (PyTorch's `(out, in)` weight layout);
+//! - [`spmm`]: sparse × dense products with the gradient operators;
+//! - [`diffusion`]: learned spectral diffusion `Φ (e^{−λ t} ⊙ Φᵀ M x)`;
+//! - [`gradient_features`]: `tanh(Re(conj(v) ⊙ (A_re + i A_im) v))` on the gradients
+//!   `v = ∇_x + i ∇_y` of the diffused features;
+//! - [`block`]: one DiffusionNet block (diffusion, gradient features, MLP, residual);
+//! - [`network`]: the whole network, its [`Tape`](network::Tape) of activations, and the
+//!   parameter layout named like PyTorch's `state_dict`;
+//! - [`adam`]: Adam (Kingma & Ba 2015) as PyTorch implements it;
+//! - [`rng`]: the seeded generator behind initialisation and dropout masks;
+//! - [`shape_input`]: one shape's precomputed operators converted to the network's scalar.
+//! - [`weights`]: loading and saving the parameters as safetensors under PyTorch names.
+//!
+//! Parameters and activations are `f32` as in the reference; everything is generic over
+//! [`NnFloat`], and the `f64` instantiation is what the finite-difference gradient checks
+//! run on. The dense products go through [`crate::dense::gemm`].
+
+pub mod adam;
+pub mod block;
+pub mod diffusion;
+pub mod gradient_features;
+pub mod linear;
+pub mod network;
+pub mod rng;
+pub mod shape_input;
+pub mod spmm;
+pub mod weights;
+
+pub use adam::Adam;
+pub use network::{DiffusionNet, Mode, NetConfig, Tape};
+pub use shape_input::ShapeInput;
+
+use crate::dense::GemmScalar;
+
+/// Scalars the network runs on (`f32` for speed, `f64` for gradient checks).
+pub trait NnFloat: GemmScalar {
+    /// `eˣ`.
+    fn exp(self) -> Self;
+    /// `tanh x`.
+    fn tanh(self) -> Self;
+    /// The larger of two values.
+    fn max(self, other: Self) -> Self;
+}
+
+impl NnFloat for f32 {
+    #[inline]
+    fn exp(self) -> f32 {
+        libm::expf(self)
+    }
+    #[inline]
+    fn tanh(self) -> f32 {
+        libm::tanhf(self)
+    }
+    #[inline]
+    fn max(self, other: f32) -> f32 {
+        if self >= other {
+            self
+        } else {
+            other
+        }
+    }
+}
+
+impl NnFloat for f64 {
+    #[inline]
+    fn exp(self) -> f64 {
+        libm::exp(self)
+    }
+    #[inline]
+    fn tanh(self) -> f64 {
+        libm::tanh(self)
+    }
+    #[inline]
+    fn max(self, other: f64) -> f64 {
+        if self >= other {
+            self
+        } else {
+            other
+        }
+    }
+}

@@ -1,0 +1,508 @@
+//! The whole DiffusionNet (`first_lin` → blocks → `last_lin`), its parameter layout named
+//! like PyTorch's `state_dict`, PyTorch's default initialisation, and the forward and
+//! backward passes over a [`Tape`] of activations that is reused across calls.
+//!
+//! Parameters live in one flat vector; [`Layout::tensors`] lists each tensor's PyTorch
+//! name, shape and offset, so weights move to and from safetensors files without
+//! conversion. In each block `A_re.weight` is stored directly before `A_im.weight`, which
+//! lets the gradient-feature layer use them as one `2C × C` matrix.
+
+use alloc::format;
+use alloc::string::String;
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::error::{Error, Result};
+use crate::nn::block::{self, BlockLayout, BlockTape, Scratch};
+use crate::nn::rng::Rng;
+use crate::nn::{linear, NnFloat, ShapeInput};
+
+/// The network's hyper-parameters (defaults: DUO-FM's, 493 824 parameters).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NetConfig {
+    /// Input channels (128 WKS energies).
+    pub c_in: usize,
+    /// Output channels.
+    pub c_out: usize,
+    /// Width `C` of the blocks.
+    pub width: usize,
+    /// Number of blocks.
+    pub n_blocks: usize,
+    /// Hidden widths of each block's MLP (`3C → H₁ → … → C`).
+    pub mlp_hidden: Vec<usize>,
+    /// Dropout probability in the MLPs in training mode (`0` disables it).
+    pub dropout: f64,
+}
+
+impl Default for NetConfig {
+    fn default() -> Self {
+        NetConfig {
+            c_in: 128,
+            c_out: 128,
+            width: 128,
+            n_blocks: 4,
+            mlp_hidden: vec![128, 128],
+            dropout: 0.5,
+        }
+    }
+}
+
+/// A named tensor inside the flat parameter vector.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TensorInfo {
+    /// PyTorch `state_dict` key.
+    pub name: String,
+    /// Shape (PyTorch order: `(out, in)` for weights).
+    pub shape: Vec<usize>,
+    /// Offset in the flat vector.
+    pub offset: usize,
+}
+
+impl TensorInfo {
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+
+    /// Whether the tensor is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Where every tensor lives.
+#[derive(Clone, Debug)]
+pub struct Layout {
+    /// `first_lin` weight offset (bias follows).
+    pub first: usize,
+    /// The blocks.
+    pub blocks: Vec<BlockLayout>,
+    /// `last_lin` weight offset (bias follows).
+    pub last: usize,
+    /// Total number of parameters.
+    pub total: usize,
+    /// All tensors, in storage order.
+    pub tensors: Vec<TensorInfo>,
+}
+
+impl Layout {
+    /// The layout of a configuration.
+    pub fn new(cfg: &NetConfig) -> Result<Layout> {
+        let c = cfg.width;
+        if c == 0 || cfg.c_in == 0 || cfg.c_out == 0 || cfg.mlp_hidden.contains(&0) {
+            return Err(Error::InvalidParameter {
+                what: "network widths must be positive",
+            });
+        }
+        if !(0.0..1.0).contains(&cfg.dropout) {
+            return Err(Error::InvalidParameter {
+                what: "dropout probability must be in [0, 1)",
+            });
+        }
+        let mut tensors = Vec::new();
+        let mut off = 0usize;
+        let mut push = |name: String, shape: Vec<usize>, tensors: &mut Vec<TensorInfo>| {
+            let o = off;
+            off += shape.iter().product::<usize>();
+            tensors.push(TensorInfo {
+                name,
+                shape,
+                offset: o,
+            });
+            o
+        };
+        let first = push("first_lin.weight".into(), vec![c, cfg.c_in], &mut tensors);
+        push("first_lin.bias".into(), vec![c], &mut tensors);
+        let mut blocks = Vec::new();
+        for b in 0..cfg.n_blocks {
+            let time = push(
+                format!("block_{b}.diffusion.diffusion_time"),
+                vec![c],
+                &mut tensors,
+            );
+            let a = push(
+                format!("block_{b}.gradient_features.A_re.weight"),
+                vec![c, c],
+                &mut tensors,
+            );
+            push(
+                format!("block_{b}.gradient_features.A_im.weight"),
+                vec![c, c],
+                &mut tensors,
+            );
+            let mut dims = vec![3 * c];
+            dims.extend_from_slice(&cfg.mlp_hidden);
+            dims.push(c);
+            let mut mlp = Vec::new();
+            for l in 0..dims.len() - 1 {
+                let (i, o) = (dims[l], dims[l + 1]);
+                let w = push(
+                    format!("block_{b}.mlp.miniMLP_mlp_layer_{l:03}.weight"),
+                    vec![o, i],
+                    &mut tensors,
+                );
+                push(
+                    format!("block_{b}.mlp.miniMLP_mlp_layer_{l:03}.bias"),
+                    vec![o],
+                    &mut tensors,
+                );
+                mlp.push((w, o, i));
+            }
+            blocks.push(BlockLayout { time, a, mlp });
+        }
+        let last = push("last_lin.weight".into(), vec![cfg.c_out, c], &mut tensors);
+        push("last_lin.bias".into(), vec![cfg.c_out], &mut tensors);
+        Ok(Layout {
+            first,
+            blocks,
+            last,
+            total: off,
+            tensors,
+        })
+    }
+
+    /// The tensor called `name`.
+    pub fn find(&self, name: &str) -> Option<&TensorInfo> {
+        self.tensors.iter().find(|t| t.name == name)
+    }
+}
+
+/// Forward mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Inference: no dropout.
+    Eval,
+    /// Training: dropout masks drawn from this seed (reproducible).
+    Train {
+        /// Seed of the dropout masks.
+        seed: u64,
+    },
+}
+
+/// Activations and scratch of one shape's forward pass, reused across calls: buffers grow
+/// to the largest shape seen and are never shrunk, so after warm-up a training step
+/// allocates nothing.
+#[derive(Clone, Debug, Default)]
+pub struct Tape<T> {
+    n: usize,
+    mode: Option<Mode>,
+    blocks: Vec<BlockTape<T>>,
+    /// Output of the last block (input of `last_lin`), `n × C`.
+    x_final: Vec<T>,
+    scratch: Scratch<T>,
+    /// Two `n × C` gradient buffers.
+    dx: [Vec<T>; 2],
+}
+
+impl<T: NnFloat> Tape<T> {
+    /// An empty tape.
+    pub fn new() -> Self {
+        Tape {
+            n: 0,
+            mode: None,
+            blocks: Vec::new(),
+            x_final: Vec::new(),
+            scratch: Scratch::default(),
+            dx: [Vec::new(), Vec::new()],
+        }
+    }
+
+    /// Elements of memory a tape needs for `n` vertices and `k` eigenpairs (training mode).
+    pub fn elements_needed(cfg: &NetConfig, n: usize, k: usize) -> usize {
+        let c = cfg.width;
+        let h: usize = cfg.mlp_hidden.iter().sum();
+        let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c).max(c);
+        let per_block = 3 * n * c + k * c + 2 * n * c + 4 * n * c + 3 * n * h;
+        cfg.n_blocks * per_block
+            + n * c
+            + (n * c + k * c + 2 * n * c + 4 * n * c + 2 * n * c + 2 * n * hmax)
+            + crate::dense::gemm_req()
+            + 2 * n * c
+    }
+
+    fn prepare(&mut self, cfg: &NetConfig, n: usize, k: usize, train: bool) {
+        let c = cfg.width;
+        if self.blocks.len() != cfg.n_blocks {
+            self.blocks = vec![BlockTape::default(); cfg.n_blocks];
+        }
+        for b in &mut self.blocks {
+            b.prepare(n, k, c, &cfg.mlp_hidden, train);
+        }
+        let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c);
+        self.scratch.prepare(n, k, c, hmax);
+        let [d0, d1] = &mut self.dx;
+        for v in [&mut self.x_final, d0, d1] {
+            if v.len() < n * c {
+                v.resize(n * c, T::ZERO);
+            }
+        }
+        self.n = n;
+    }
+}
+
+/// DiffusionNet: configuration, layout and the flat parameter vector.
+#[derive(Clone, Debug)]
+pub struct DiffusionNet<T> {
+    /// Hyper-parameters.
+    pub config: NetConfig,
+    /// Tensor layout.
+    pub layout: Layout,
+    /// Flat parameters (see [`Layout::tensors`]).
+    pub params: Vec<T>,
+}
+
+impl<T: NnFloat> DiffusionNet<T> {
+    /// A network with PyTorch's default initialisation drawn from `seed`: every `Linear`
+    /// weight and bias uniform in `±1/√fan_in` (Kaiming-uniform with `a = √5`), diffusion
+    /// times 0 (clamped to `1e-8` when used).
+    pub fn new(config: NetConfig, seed: u64) -> Result<Self> {
+        let layout = Layout::new(&config)?;
+        let mut params = vec![T::ZERO; layout.total];
+        let mut rng = Rng::new(seed);
+        for t in &layout.tensors {
+            if t.name.ends_with("diffusion_time") {
+                continue;
+            }
+            // fan_in: the input width of the layer this tensor belongs to.
+            let fan_in = if t.shape.len() == 2 {
+                t.shape[1]
+            } else {
+                let w = layout
+                    .tensors
+                    .iter()
+                    .find(|w| w.name == t.name.replace(".bias", ".weight"))
+                    .map(|w| w.shape[1])
+                    .unwrap_or(1);
+                w
+            };
+            let bound = 1.0 / libm::sqrt(fan_in as f64);
+            for p in &mut params[t.offset..t.offset + t.len()] {
+                *p = T::from_f64(rng.uniform_in(-bound, bound));
+            }
+        }
+        Ok(DiffusionNet {
+            config,
+            layout,
+            params,
+        })
+    }
+
+    /// A network from a flat parameter vector (length must match the layout).
+    pub fn from_params(config: NetConfig, params: Vec<T>) -> Result<Self> {
+        let layout = Layout::new(&config)?;
+        if params.len() != layout.total {
+            return Err(Error::ShapeMismatch {
+                what: "parameter count",
+                expected: layout.total,
+                got: params.len(),
+            });
+        }
+        Ok(DiffusionNet {
+            config,
+            layout,
+            params,
+        })
+    }
+
+    /// Clamps the diffusion times at `1e-8` in place, as the reference does before every
+    /// forward pass (call it before a training step so Adam updates the clamped value).
+    pub fn clamp_times(&mut self) {
+        let c = self.config.width;
+        let lo = T::from_f64(crate::nn::diffusion::MIN_TIME);
+        for b in &self.layout.blocks {
+            for t in &mut self.params[b.time..b.time + c] {
+                *t = t.max(lo);
+            }
+        }
+    }
+
+    /// Forward pass: `input` (`n × c_in`) → `out` (`n × c_out`), keeping what the backward
+    /// pass needs in `tape`.
+    pub fn forward(
+        &self,
+        s: &ShapeInput<T>,
+        input: &[T],
+        mode: Mode,
+        tape: &mut Tape<T>,
+        out: &mut [T],
+    ) -> Result<()> {
+        let cfg = &self.config;
+        let (n, c) = (s.n, cfg.width);
+        if input.len() != n * cfg.c_in {
+            return Err(Error::ShapeMismatch {
+                what: "network input (n × c_in)",
+                expected: n * cfg.c_in,
+                got: input.len(),
+            });
+        }
+        if out.len() != n * cfg.c_out {
+            return Err(Error::ShapeMismatch {
+                what: "network output (n × c_out)",
+                expected: n * cfg.c_out,
+                got: out.len(),
+            });
+        }
+        let train = matches!(mode, Mode::Train { .. }) && cfg.dropout > 0.0;
+        tape.prepare(cfg, n, s.k, train);
+        tape.mode = Some(mode);
+        let p = &self.params;
+        let lay = &self.layout;
+        let (w, b) = (
+            &p[lay.first..lay.first + c * cfg.c_in],
+            &p[lay.first + c * cfg.c_in..lay.first + c * cfg.c_in + c],
+        );
+        {
+            let dst = if cfg.n_blocks > 0 {
+                &mut tape.blocks[0].x
+            } else {
+                &mut tape.x_final
+            };
+            linear::forward(
+                &[(input, cfg.c_in)],
+                n,
+                w,
+                Some(b),
+                c,
+                cfg.c_in,
+                dst,
+                &mut tape.scratch.work,
+            )?;
+        }
+        let mut rng = match mode {
+            Mode::Train { seed } => Some(Rng::new(seed)),
+            Mode::Eval => None,
+        };
+        for bi in 0..cfg.n_blocks {
+            let (cur, rest) = tape.blocks.split_at_mut(bi + 1);
+            let bt = &mut cur[bi];
+            let out_buf: &mut [T] = if bi + 1 < cfg.n_blocks {
+                &mut rest[0].x
+            } else {
+                &mut tape.x_final
+            };
+            let drop = match (&mut rng, train) {
+                (Some(r), true) => Some((cfg.dropout, r)),
+                _ => None,
+            };
+            block::forward(
+                s,
+                p,
+                &lay.blocks[bi],
+                c,
+                bt,
+                &mut tape.scratch,
+                drop,
+                out_buf,
+            )?;
+        }
+        let (w, b) = (
+            &p[lay.last..lay.last + cfg.c_out * c],
+            &p[lay.last + cfg.c_out * c..lay.last + cfg.c_out * c + cfg.c_out],
+        );
+        linear::forward(
+            &[(&tape.x_final[..], c)],
+            n,
+            w,
+            Some(b),
+            cfg.c_out,
+            c,
+            out,
+            &mut tape.scratch.work,
+        )?;
+        if !out.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFiniteResult {
+                what: "network output",
+            });
+        }
+        Ok(())
+    }
+
+    /// Backward pass of the last [`forward`](Self::forward) on this tape: from `dout`
+    /// (`n × c_out`) accumulates parameter gradients into `grads` (length
+    /// [`Layout::total`]) and, if given, writes `∂input` into `dinput`.
+    pub fn backward(
+        &self,
+        s: &ShapeInput<T>,
+        input: &[T],
+        tape: &mut Tape<T>,
+        dout: &[T],
+        grads: &mut [T],
+        dinput: Option<&mut [T]>,
+    ) -> Result<()> {
+        let cfg = &self.config;
+        let (n, c) = (s.n, cfg.width);
+        let mode = tape.mode.ok_or(Error::InvalidParameter {
+            what: "backward called before forward",
+        })?;
+        if tape.n != n || dout.len() != n * cfg.c_out || input.len() != n * cfg.c_in {
+            return Err(Error::ShapeMismatch {
+                what: "backward operands",
+                expected: n * cfg.c_out,
+                got: dout.len(),
+            });
+        }
+        if grads.len() != self.layout.total {
+            return Err(Error::ShapeMismatch {
+                what: "gradient vector",
+                expected: self.layout.total,
+                got: grads.len(),
+            });
+        }
+        let train = matches!(mode, Mode::Train { .. }) && cfg.dropout > 0.0;
+        let p = &self.params;
+        let lay = &self.layout;
+        let [dx0, dx1] = &mut tape.dx;
+        let (mut cur, mut nxt) = (dx0, dx1);
+        {
+            let wl = cfg.c_out * c;
+            let w = &p[lay.last..lay.last + wl];
+            let (dw, db) = grads[lay.last..lay.last + wl + cfg.c_out].split_at_mut(wl);
+            linear::backward(
+                &[(&tape.x_final[..], c)],
+                n,
+                w,
+                cfg.c_out,
+                c,
+                dout,
+                dw,
+                db,
+                &mut [Some(&mut cur[..])],
+                false,
+                &mut tape.scratch.work,
+            )?;
+        }
+        for bi in (0..cfg.n_blocks).rev() {
+            block::backward(
+                s,
+                p,
+                &lay.blocks[bi],
+                c,
+                &tape.blocks[bi],
+                train,
+                &mut tape.scratch,
+                cur,
+                grads,
+                nxt,
+            )?;
+            core::mem::swap(&mut cur, &mut nxt);
+        }
+        let wl = c * cfg.c_in;
+        let w = &p[lay.first..lay.first + wl];
+        let (dw, db) = grads[lay.first..lay.first + wl + c].split_at_mut(wl);
+        let mut dxs = [dinput];
+        linear::backward(
+            &[(input, cfg.c_in)],
+            n,
+            w,
+            c,
+            cfg.c_in,
+            cur,
+            dw,
+            db,
+            &mut dxs,
+            false,
+            &mut tape.scratch.work,
+        )?;
+        Ok(())
+    }
+}

@@ -1,0 +1,85 @@
+//! A small seeded generator (SplitMix64, Steele, Lea & Flood 2014): reproducible
+//! initialisation, dropout masks and pair shuffles from a `u64` seed, on every target.
+
+/// SplitMix64: a 64-bit state advanced by a Weyl sequence and finalised by a mixer.
+#[derive(Clone, Debug)]
+pub struct Rng {
+    state: u64,
+}
+
+impl Rng {
+    /// A generator from a seed.
+    pub fn new(seed: u64) -> Self {
+        Rng { state: seed }
+    }
+
+    /// A generator for sub-stream `stream` of `seed` (independent of the others).
+    pub fn stream(seed: u64, stream: u64) -> Self {
+        let mut r = Rng::new(seed ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03));
+        r.next_u64();
+        r
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)` with 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// Uniform integer in `0..n` (`n > 0`), by rejection (no modulo bias).
+    pub fn below(&mut self, n: u64) -> u64 {
+        let zone = u64::MAX - u64::MAX % n;
+        loop {
+            let x = self.next_u64();
+            if x < zone {
+                return x % n;
+            }
+        }
+    }
+
+    /// Fisher–Yates shuffle.
+    pub fn shuffle<T>(&mut self, v: &mut [T]) {
+        for i in (1..v.len()).rev() {
+            let j = self.below(i as u64 + 1) as usize;
+            v.swap(i, j);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reproducible_and_uniform() {
+        let mut a = Rng::new(3);
+        let mut b = Rng::new(3);
+        let mut mean = 0.0;
+        for _ in 0..10000 {
+            let x = a.uniform();
+            assert_eq!(x, b.uniform());
+            assert!((0.0..1.0).contains(&x));
+            mean += x;
+        }
+        assert!((mean / 10000.0 - 0.5).abs() < 0.02);
+        let mut v: alloc::vec::Vec<u32> = (0..50).collect();
+        Rng::new(1).shuffle(&mut v);
+        let mut s = v.clone();
+        s.sort();
+        assert_eq!(s, (0..50).collect::<alloc::vec::Vec<_>>());
+        assert_ne!(v, s);
+    }
+}

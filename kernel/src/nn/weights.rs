@@ -1,0 +1,104 @@
+//! DiffusionNet weights as safetensors, under PyTorch's `state_dict` names and shapes
+//! (`first_lin.weight` `(C, C_in)`, `block_{i}.gradient_features.A_re.weight`, …), so a
+//! file written by `safetensors.torch.save_file(net.state_dict(), …)` loads here and the
+//! other way round. The configuration is read back from the tensor shapes.
+
+use alloc::string::String;
+use alloc::vec::Vec;
+
+use crate::error::{Error, Result};
+use crate::io::safetensors::{read_safetensors, write_safetensors};
+use crate::nn::network::{DiffusionNet, NetConfig};
+
+impl DiffusionNet<f32> {
+    /// Serialises the parameters (and `metadata`) as safetensors.
+    pub fn to_safetensors(&self, metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
+        let list: Vec<(&str, &[usize], &[f32])> = self
+            .layout
+            .tensors
+            .iter()
+            .map(|t| {
+                (
+                    t.name.as_str(),
+                    t.shape.as_slice(),
+                    &self.params[t.offset..t.offset + t.len()],
+                )
+            })
+            .collect();
+        write_safetensors(&list, metadata)
+    }
+
+    /// Loads a network from safetensors; the configuration comes from the shapes
+    /// (`dropout` as given). Every tensor of the layout must be present with its shape;
+    /// extra tensors are an error (they would mean a different architecture).
+    pub fn from_safetensors(bytes: &[u8], dropout: f64) -> Result<(Self, Vec<(String, String)>)> {
+        let st = read_safetensors(bytes)?;
+        let shape = |name: &str| st.get(name).map(|t| t.shape.clone());
+        let missing = Error::InvalidParameter {
+            what: "safetensors file lacks a DiffusionNet tensor (first_lin.weight, last_lin.weight or block_0 MLP)",
+        };
+        let first = shape("first_lin.weight").ok_or(missing)?;
+        let last = shape("last_lin.weight").ok_or(missing)?;
+        if first.len() != 2 || last.len() != 2 {
+            return Err(missing);
+        }
+        let (width, c_in, c_out) = (first[0], first[1], last[0]);
+        let mut n_blocks = 0;
+        while st
+            .get(&alloc::format!("block_{n_blocks}.diffusion.diffusion_time"))
+            .is_some()
+        {
+            n_blocks += 1;
+        }
+        let mut mlp_hidden = Vec::new();
+        let mut l = 0;
+        while let Some(s) = shape(&alloc::format!(
+            "block_0.mlp.miniMLP_mlp_layer_{l:03}.weight"
+        )) {
+            if s.len() != 2 {
+                return Err(missing);
+            }
+            mlp_hidden.push(s[0]);
+            l += 1;
+        }
+        if mlp_hidden.pop().is_none() {
+            return Err(missing);
+        }
+        let config = NetConfig {
+            c_in,
+            c_out,
+            width,
+            n_blocks,
+            mlp_hidden,
+            dropout,
+        };
+        let mut net = DiffusionNet::new(config, 0)?;
+        if st.tensors.len() != net.layout.tensors.len() {
+            return Err(Error::ShapeMismatch {
+                what: "number of tensors in the weights file",
+                expected: net.layout.tensors.len(),
+                got: st.tensors.len(),
+            });
+        }
+        for t in &net.layout.tensors {
+            let v = st.get(&t.name).ok_or(Error::InvalidParameter {
+                what: "safetensors file lacks a tensor of this architecture",
+            })?;
+            if v.shape != t.shape {
+                return Err(Error::ShapeMismatch {
+                    what: "tensor shape in the weights file",
+                    expected: t.len(),
+                    got: v.numel(),
+                });
+            }
+            let vals = v.to_f32()?;
+            if !vals.iter().all(|x| x.is_finite()) {
+                return Err(Error::NonFiniteResult {
+                    what: "weights in the safetensors file",
+                });
+            }
+            net.params[t.offset..t.offset + t.len()].copy_from_slice(&vals);
+        }
+        Ok((net, st.metadata))
+    }
+}

@@ -1,0 +1,119 @@
+//! Parity of WKS and DiffusionNet (forward and backward, f32) with the PyTorch reference
+//! in `tests/fixtures/nn/` (made by `scripts/reference/make_nn_fixtures.py`).
+
+mod common;
+
+use duofm_kernel::descriptors::{wks, WksParams};
+use duofm_kernel::io::npy::NpyArray;
+use duofm_kernel::io::shape_npz::ShapeData;
+use duofm_kernel::nn::{DiffusionNet, Mode, ShapeInput, Tape};
+use std::collections::HashMap;
+
+fn fixture_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/nn")
+}
+
+fn shape(name: &str) -> ShapeData {
+    let bytes = std::fs::read(fixture_dir().join(name)).unwrap();
+    ShapeData::from_npz(&bytes).unwrap()
+}
+
+fn reference() -> HashMap<String, NpyArray> {
+    common::fixture("nn/reference.npz")
+}
+
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    let den: f64 = b.iter().map(|y| y * y).sum();
+    (num / den.max(1e-300)).sqrt()
+}
+
+fn input_of(s: &ShapeData) -> ShapeInput<f32> {
+    ShapeInput::from_f64(&s.evecs, &s.evals, &s.mass, &s.grad_x, &s.grad_y).unwrap()
+}
+
+#[test]
+fn wks_matches_numpy() {
+    let r = reference();
+    for (sh, key) in [("shape_a.npz", "wks_a"), ("shape_b.npz", "wks_b")] {
+        let s = shape(sh);
+        let w = wks(&s.evals, &s.evecs, s.n(), &WksParams::default()).unwrap();
+        let e = rel(&w, &r[key].to_f64().unwrap());
+        println!("{key}: relative error {e:.2e}");
+        assert!(e < 1e-6, "{key}: {e}");
+    }
+}
+
+#[test]
+fn diffusionnet_forward_and_backward_match_torch() {
+    let r = reference();
+    let bytes = std::fs::read(fixture_dir().join("model.safetensors")).unwrap();
+    let (net, _) = DiffusionNet::from_safetensors(&bytes, 0.5).unwrap();
+    assert_eq!(net.layout.total, 493_824);
+    let mut tape = Tape::new();
+    for (sh, wk, fk) in [
+        ("shape_a.npz", "wks_a", "features_a"),
+        ("shape_b.npz", "wks_b", "features_b"),
+    ] {
+        let s = shape(sh);
+        let inp = input_of(&s);
+        let x: Vec<f32> = r[wk].to_f64().unwrap().iter().map(|&v| v as f32).collect();
+        let mut out = vec![0.0f32; s.n() * 128];
+        net.forward(&inp, &x, Mode::Eval, &mut tape, &mut out)
+            .unwrap();
+        let got: Vec<f64> = out.iter().map(|&v| v as f64).collect();
+        let e = rel(&got, &r[fk].to_f64().unwrap());
+        println!("{fk}: relative error {e:.2e}");
+        assert!(e < 1e-4, "{fk}: {e}");
+    }
+    // Backward of Σ features_a ⊙ probe_a.
+    let s = shape("shape_a.npz");
+    let inp = input_of(&s);
+    let x: Vec<f32> = r["wks_a"]
+        .to_f64()
+        .unwrap()
+        .iter()
+        .map(|&v| v as f32)
+        .collect();
+    let mut out = vec![0.0f32; s.n() * 128];
+    net.forward(&inp, &x, Mode::Eval, &mut tape, &mut out)
+        .unwrap();
+    let probe: Vec<f32> = r["probe_a"]
+        .to_f64()
+        .unwrap()
+        .iter()
+        .map(|&v| v as f32)
+        .collect();
+    let mut grads = vec![0.0f32; net.layout.total];
+    let mut dinput = vec![0.0f32; x.len()];
+    net.backward(&inp, &x, &mut tape, &probe, &mut grads, Some(&mut dinput))
+        .unwrap();
+    let mut worst = 0.0f64;
+    for t in &net.layout.tensors {
+        let want = r[&format!("grad_probe.{}", t.name)].to_f64().unwrap();
+        let got: Vec<f64> = grads[t.offset..t.offset + t.len()]
+            .iter()
+            .map(|&v| v as f64)
+            .collect();
+        let e = rel(&got, &want);
+        worst = worst.max(e);
+        assert!(e < 1e-3, "grad of {}: relative error {e:.2e}", t.name);
+    }
+    let e = rel(
+        &dinput.iter().map(|&v| v as f64).collect::<Vec<_>>(),
+        &r["grad_probe.input"].to_f64().unwrap(),
+    );
+    println!("parameter gradients: worst relative error {worst:.2e}; input gradient {e:.2e}");
+    assert!(e < 1e-3);
+}
+
+#[test]
+fn weights_round_trip_through_safetensors() {
+    let bytes = std::fs::read(fixture_dir().join("model.safetensors")).unwrap();
+    let (net, _) = DiffusionNet::from_safetensors(&bytes, 0.5).unwrap();
+    let again = net.to_safetensors(&[("format", "pt")]).unwrap();
+    let (net2, meta) = DiffusionNet::from_safetensors(&again, 0.5).unwrap();
+    assert_eq!(net.params, net2.params);
+    assert_eq!(meta, vec![("format".to_string(), "pt".to_string())]);
+}
