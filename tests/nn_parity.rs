@@ -117,3 +117,77 @@ fn weights_round_trip_through_safetensors() {
     assert_eq!(net.params, net2.params);
     assert_eq!(meta, vec![("format".to_string(), "pt".to_string())]);
 }
+
+fn pair_shape(s: &ShapeData, p: &duofm_kernel::fmap::FmapParams) -> duofm_kernel::fmap::PairShape {
+    let sg = duofm_kernel::fmap::spectral_gradient(
+        &s.cevecs,
+        s.cevals.len(),
+        s.grad_c.as_ref().unwrap(),
+    )
+    .unwrap();
+    duofm_kernel::fmap::PairShape::new(&s.evecs, &s.evals, &s.mass, sg, &s.cevals, p).unwrap()
+}
+
+fn crel(a: &[duofm_kernel::Complex64], b: &[duofm_kernel::Complex64]) -> f64 {
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).norm_sqr()).sum();
+    let den: f64 = b.iter().map(|y| y.norm_sqr()).sum();
+    (num / den).sqrt()
+}
+
+#[test]
+fn fmap_layers_and_loss_match_torch() {
+    use duofm_kernel::fmap::{pair_loss, FmapParams};
+    let r = reference();
+    let bytes = std::fs::read(fixture_dir().join("model.safetensors")).unwrap();
+    let (net, _) = DiffusionNet::from_safetensors(&bytes, 0.5).unwrap();
+    let p = FmapParams::default();
+    let (sa, sb) = (shape("shape_a.npz"), shape("shape_b.npz"));
+    // S = pinv(Ψ) G_c.
+    let pa = pair_shape(&sa, &p);
+    let pb = pair_shape(&sb, &p);
+    let e = crel(&pa.s, &r["S_a"].to_c128().unwrap());
+    println!("S_a: {e:.2e}");
+    assert!(e < 1e-10);
+    let mut tapes = [Tape::new(), Tape::new()];
+    let mut feats = Vec::new();
+    let mut inputs = Vec::new();
+    for (i, (s, wk)) in [(&sa, "wks_a"), (&sb, "wks_b")].into_iter().enumerate() {
+        let inp = input_of(s);
+        let x: Vec<f32> = r[wk].to_f64().unwrap().iter().map(|&v| v as f32).collect();
+        let mut out = vec![0.0f32; s.n() * 128];
+        net.forward(&inp, &x, Mode::Eval, &mut tapes[i], &mut out)
+            .unwrap();
+        feats.push(out.iter().map(|&v| v as f64).collect::<Vec<f64>>());
+        inputs.push((inp, x));
+    }
+    let o = pair_loss(&pa, &pb, &feats[0], &feats[1], 128, &p, true).unwrap();
+    let ec = rel(&o.c, &r["C"].to_f64().unwrap());
+    let eq = crel(&o.q, &r["Q"].to_c128().unwrap());
+    let want_loss = r["loss"].to_f64().unwrap()[0];
+    let el = (o.loss - want_loss).abs() / want_loss;
+    println!(
+        "C {ec:.2e}  Q {eq:.2e}  loss {} vs {want_loss} ({el:.2e})",
+        o.loss
+    );
+    assert!(ec < 1e-4 && eq < 1e-4 && el < 1e-4);
+    // Gradient through both networks.
+    let mut grads = vec![0.0f32; net.layout.total];
+    for (i, g) in [&o.grad_f1, &o.grad_f2].into_iter().enumerate() {
+        let gf: Vec<f32> = g.iter().map(|&v| v as f32).collect();
+        let (inp, x) = &inputs[i];
+        net.backward(inp, x, &mut tapes[i], &gf, &mut grads, None)
+            .unwrap();
+    }
+    let mut worst = 0.0f64;
+    for t in &net.layout.tensors {
+        let want = r[&format!("grad_loss.{}", t.name)].to_f64().unwrap();
+        let got: Vec<f64> = grads[t.offset..t.offset + t.len()]
+            .iter()
+            .map(|&v| v as f64)
+            .collect();
+        let e = rel(&got, &want);
+        worst = worst.max(e);
+        assert!(e < 1e-3, "grad of {}: {e:.2e}", t.name);
+    }
+    println!("loss gradients: worst relative error {worst:.2e}");
+}

@@ -35,6 +35,7 @@ pub mod dense;
 pub mod descriptors;
 pub mod eigen;
 pub mod error;
+pub mod fmap;
 pub mod geometry;
 pub mod io;
 pub mod mesh;

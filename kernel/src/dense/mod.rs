@@ -3,11 +3,14 @@
 //! - [`sym_eig`]: eigen-decomposition of a real symmetric matrix (Householder
 //!   tridiagonalisation followed by implicit QL with Wilkinson shifts — the EISPACK
 //!   `tred2`/`tql2` pair), used for the Rayleigh–Ritz step of the Lanczos eigensolver.
+//! - [`cholesky`]: dense Hermitian Cholesky factorisation and solve (real or complex).
 //! - [`gemm`]: the packed, cache-blocked matrix multiply on strided views with SIMD
 //!   micro-kernels (AVX-512, AVX2+FMA, wasm simd128, portable) that DiffusionNet runs on.
 
+mod cholesky;
 pub mod gemm;
 mod sym_eig;
 
+pub use cholesky::{cholesky, cholesky_solve};
 pub use gemm::{gemm, gemm_req, GemmScalar, MatMut, MatRef};
 pub use sym_eig::{sym_eig, sym_eig_req};

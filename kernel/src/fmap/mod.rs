@@ -1,0 +1,19 @@
+//! DUO-FM's functional-map layers (digest §4): the scalar map `C` and the complex map `Q`,
+//! both obtained by the same regularized per-row solve, their loss, and gradients by the
+//! adjoint of each linear solve (no finite differences).
+//!
+//! - [`mask`]: the resolvent mask of Ren et al. 2019;
+//! - [`regularized`]: `C[i,:] = (B Aᴴ)[i,:] (A Aᴴ + λ diag(D[i,:]))⁻¹`, generic over real
+//!   and complex Hermitian scalars, forward and backward;
+//! - [`spectral_gradient`]: `S = pinv(Ψ) G_c`, the feature gradients in the complex basis;
+//! - [`loss`]: `‖C Cᴴ − I‖²_F` and its gradient;
+//! - [`pair`]: the whole DUO-FM objective of a pair from the two feature matrices.
+
+pub mod loss;
+pub mod mask;
+pub mod pair;
+pub mod regularized;
+pub mod spectral_gradient;
+
+pub use pair::{pair_loss, FmapParams, PairOutput, PairShape};
+pub use spectral_gradient::spectral_gradient;

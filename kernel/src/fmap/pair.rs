@@ -1,0 +1,263 @@
+//! The DUO-FM objective of one (source, target) pair, from the two networks' outputs
+//! `F₁` (`n₁ × d`) and `F₂` (`n₂ × d`), and its gradient with respect to both:
+//! ```text
+//! A = Φ₁[:, :k]ᵀ M₁ F₁,  B = Φ₂[:, :k]ᵀ M₂ F₂,  C = solve(A, B, D(λ₁, λ₂), λ)     (k × k)
+//! A_Q = S₁ F₁,          B_Q = S₂ F₂,          Q = solve(A_Q, B_Q, D(ν₁, ν₂), λ)  (k_Q × k_Q)
+//! L = w_C ‖C Cᵀ − I‖² + w_Q ‖Q Qᴴ − I‖²
+//! ```
+//! The backward pass runs the chain in reverse: `G_F₁ = M₁ Φ₁ G_A + Re(S₁ᴴ G_{A_Q})` and the
+//! same for shape 2. Everything here is `f64`/complex128 (the maps are small).
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::error::{Error, Result};
+use crate::fmap::loss::orthogonality;
+use crate::fmap::mask::resolvent_mask;
+use crate::fmap::regularized::RegularizedSolve;
+use crate::Complex64;
+
+/// Settings of the map layers and loss (defaults: DUO-FM's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FmapParams {
+    /// Size of the scalar basis `k_C` (50).
+    pub k: usize,
+    /// Size of the complex basis `k_Q` (20; 0 disables `Q`).
+    pub kq: usize,
+    /// Regularization weight `λ` (100).
+    pub lambda: f64,
+    /// Resolvent exponent `γ` (0.5).
+    pub gamma: f64,
+    /// Weight of `‖CCᵀ − I‖²` (1).
+    pub w_c: f64,
+    /// Weight of `‖QQᴴ − I‖²` (1).
+    pub w_q: f64,
+}
+
+impl Default for FmapParams {
+    fn default() -> Self {
+        FmapParams {
+            k: 50,
+            kq: 20,
+            lambda: 100.0,
+            gamma: 0.5,
+            w_c: 1.0,
+            w_q: 1.0,
+        }
+    }
+}
+
+/// What one shape contributes to the map layers.
+#[derive(Clone, Debug)]
+pub struct PairShape {
+    /// Vertices.
+    pub n: usize,
+    /// `Φ[:, :k]`, `n × k` row-major.
+    pub phi: Vec<f64>,
+    /// `λ[:k]`.
+    pub evals: Vec<f64>,
+    /// Lumped mass.
+    pub mass: Vec<f64>,
+    /// `S = pinv(Ψ) G_c`, `k_Q × n` (empty without `Q`).
+    pub s: Vec<Complex64>,
+    /// Connection-Laplacian eigenvalues (`k_Q`).
+    pub cevals: Vec<f64>,
+}
+
+impl PairShape {
+    /// Builds from the full spectra (`evecs` is `n × k_all`, `k_all ≥ k`).
+    pub fn new(
+        evecs: &[f64],
+        evals: &[f64],
+        mass: &[f64],
+        s: Vec<Complex64>,
+        cevals: &[f64],
+        p: &FmapParams,
+    ) -> Result<Self> {
+        let n = mass.len();
+        let kall = evals.len();
+        if p.k == 0 || p.k > kall || evecs.len() != n * kall {
+            return Err(Error::ShapeMismatch {
+                what: "eigenpairs for the functional map (k ≤ available)",
+                expected: p.k,
+                got: kall,
+            });
+        }
+        if p.kq > 0 && (cevals.len() < p.kq || s.len() < p.kq * n) {
+            return Err(Error::ShapeMismatch {
+                what: "complex eigenpairs for Q (k_Q ≤ available)",
+                expected: p.kq,
+                got: cevals.len(),
+            });
+        }
+        let mut phi = vec![0.0; n * p.k];
+        for i in 0..n {
+            phi[i * p.k..(i + 1) * p.k].copy_from_slice(&evecs[i * kall..i * kall + p.k]);
+        }
+        let s = if p.kq > 0 {
+            s[..p.kq * n].to_vec()
+        } else {
+            Vec::new()
+        };
+        Ok(PairShape {
+            n,
+            phi,
+            evals: evals[..p.k].to_vec(),
+            mass: mass.to_vec(),
+            s,
+            cevals: cevals[..p.kq.min(cevals.len())].to_vec(),
+        })
+    }
+
+    /// `Φᵀ M F` (`k × d`).
+    fn project(&self, f: &[f64], k: usize, d: usize) -> Vec<f64> {
+        let mut a = vec![0.0; k * d];
+        for i in 0..self.n {
+            let m = self.mass[i];
+            let fi = &f[i * d..(i + 1) * d];
+            for q in 0..k {
+                let w = m * self.phi[i * k + q];
+                for (o, &v) in a[q * d..(q + 1) * d].iter_mut().zip(fi) {
+                    *o += w * v;
+                }
+            }
+        }
+        a
+    }
+
+    /// `S F` (`k_Q × d`).
+    fn project_c(&self, f: &[f64], kq: usize, d: usize) -> Vec<Complex64> {
+        let mut a = vec![Complex64::new(0.0, 0.0); kq * d];
+        for q in 0..kq {
+            let row = &mut a[q * d..(q + 1) * d];
+            for i in 0..self.n {
+                let s = self.s[q * self.n + i];
+                for (o, &v) in row.iter_mut().zip(&f[i * d..(i + 1) * d]) {
+                    *o += s * v;
+                }
+            }
+        }
+        a
+    }
+
+    /// `G_F += M Φ G_A + Re(Sᴴ G_{A_Q})`.
+    fn project_back(
+        &self,
+        ga: &[f64],
+        gaq: &[Complex64],
+        k: usize,
+        kq: usize,
+        d: usize,
+        gf: &mut [f64],
+    ) {
+        for i in 0..self.n {
+            let m = self.mass[i];
+            let gi = &mut gf[i * d..(i + 1) * d];
+            for q in 0..k {
+                let w = m * self.phi[i * k + q];
+                for (o, &v) in gi.iter_mut().zip(&ga[q * d..(q + 1) * d]) {
+                    *o += w * v;
+                }
+            }
+            for q in 0..kq {
+                let s = self.s[q * self.n + i];
+                // Re(conj(s) · g) = s.re g.re + s.im g.im.
+                for (o, g) in gi.iter_mut().zip(&gaq[q * d..(q + 1) * d]) {
+                    *o += s.re * g.re + s.im * g.im;
+                }
+            }
+        }
+    }
+}
+
+/// The result of [`pair_loss`].
+#[derive(Clone, Debug)]
+pub struct PairOutput {
+    /// `C` (`k × k`, row-major; maps source coefficients to target coefficients).
+    pub c: Vec<f64>,
+    /// `Q` (`k_Q × k_Q`).
+    pub q: Vec<Complex64>,
+    /// `‖CCᵀ − I‖²`.
+    pub loss_c: f64,
+    /// `‖QQᴴ − I‖²`.
+    pub loss_q: f64,
+    /// `w_C loss_c + w_Q loss_q`.
+    pub loss: f64,
+    /// `∂L/∂F₁` (`n₁ × d`), when asked for.
+    pub grad_f1: Vec<f64>,
+    /// `∂L/∂F₂` (`n₂ × d`).
+    pub grad_f2: Vec<f64>,
+}
+
+/// The DUO-FM loss of a pair and (if `with_grad`) its gradients with respect to the
+/// features. `f1` is `n₁ × d`, `f2` is `n₂ × d`, both row-major.
+pub fn pair_loss(
+    s1: &PairShape,
+    s2: &PairShape,
+    f1: &[f64],
+    f2: &[f64],
+    d: usize,
+    p: &FmapParams,
+    with_grad: bool,
+) -> Result<PairOutput> {
+    if f1.len() != s1.n * d || f2.len() != s2.n * d {
+        return Err(Error::ShapeMismatch {
+            what: "features (n × d)",
+            expected: s1.n * d,
+            got: f1.len(),
+        });
+    }
+    let k = p.k;
+    let a = s1.project(f1, k, d);
+    let b = s2.project(f2, k, d);
+    let mask = resolvent_mask(&s1.evals, &s2.evals, p.gamma)?;
+    let cs = RegularizedSolve::forward(&a, &b, k, k, d, &mask, p.lambda)?;
+    let (loss_c, gc) = orthogonality(&cs.x, k);
+    let use_q = p.kq > 0 && p.w_q != 0.0;
+    let (mut q, mut loss_q) = (Vec::new(), 0.0);
+    let mut q_parts = None;
+    if p.kq > 0 {
+        let kq = p.kq;
+        let aq = s1.project_c(f1, kq, d);
+        let bq = s2.project_c(f2, kq, d);
+        let maskq = resolvent_mask(&s1.cevals, &s2.cevals, p.gamma)?;
+        let qs = RegularizedSolve::forward(&aq, &bq, kq, kq, d, &maskq, p.lambda)?;
+        let (lq, gq) = orthogonality(&qs.x, kq);
+        loss_q = lq;
+        q = qs.x.clone();
+        q_parts = Some((aq, bq, qs, gq));
+    }
+    let loss = p.w_c * loss_c + p.w_q * loss_q;
+    if !loss.is_finite() {
+        return Err(Error::NonFiniteResult {
+            what: "functional-map loss",
+        });
+    }
+    let (mut grad_f1, mut grad_f2) = (Vec::new(), Vec::new());
+    if with_grad {
+        let gc: Vec<f64> = gc.iter().map(|g| g * p.w_c).collect();
+        let (ga, gb) = cs.backward(&a, &b, d, &gc);
+        let (mut gaq, mut gbq) = (Vec::new(), Vec::new());
+        let mut kq = 0;
+        if let (true, Some((aq, bq, qs, gq))) = (use_q, q_parts.as_ref()) {
+            let gq: Vec<Complex64> = gq.iter().map(|g| g * p.w_q).collect();
+            let (x, y) = qs.backward(aq, bq, d, &gq);
+            gaq = x;
+            gbq = y;
+            kq = p.kq;
+        }
+        grad_f1 = vec![0.0; s1.n * d];
+        grad_f2 = vec![0.0; s2.n * d];
+        s1.project_back(&ga, &gaq, k, kq, d, &mut grad_f1);
+        s2.project_back(&gb, &gbq, k, kq, d, &mut grad_f2);
+    }
+    Ok(PairOutput {
+        c: cs.x,
+        q,
+        loss_c,
+        loss_q,
+        loss,
+        grad_f1,
+        grad_f2,
+    })
+}
