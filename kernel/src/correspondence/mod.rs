@@ -1,0 +1,28 @@
+//! Point-to-point correspondences: extracting them and scoring them.
+//!
+//! - [`kd_tree`]: an exact k-d tree for nearest neighbours in `d` dimensions (`d = 50` is
+//!   the main use: DUO-FM turns a functional map into a vertex map by querying the rows of
+//!   `Φ1[:, :50]` against those of `Φ2[:, :50]·C`, digest §4e);
+//! - [`geodesic`]: exact Dijkstra distances on a mesh's edge graph (Euclidean edge
+//!   lengths), one source at a time into caller memory, or a whole distance matrix;
+//! - [`vts`]: the `.vts` ground-truth files (one 1-based vertex index per template point);
+//! - [`geodesic_error`]: the benchmark score (digest §5): per-template-point geodesic
+//!   error divided by `sqrt(area₂)`, its mean, and the fraction of template points sent to
+//!   the mirror-symmetric side.
+//!
+//! Conventions shared by the module: shape 1 is the source and shape 2 the target; a map
+//! `T12` is a slice with one target vertex (0-based) per source vertex; template point `k`
+//! matches `vts1[k]` on shape 1 with `vts2[k]` on shape 2 (all 0-based once parsed).
+
+pub mod geodesic;
+pub mod geodesic_error;
+pub mod kd_tree;
+pub mod vts;
+
+pub use geodesic::{geodesic_distances, geodesic_matrix, DijkstraWork, EdgeGraph};
+pub use geodesic_error::{
+    geodesic_errors, mirror_fraction, DijkstraOracle, DistanceMatrix, DistanceOracle, FnOracle,
+    MirrorReport,
+};
+pub use kd_tree::{squared_distance, KdTree, Nearest, DEFAULT_LEAF_SIZE};
+pub use vts::parse_vts;
