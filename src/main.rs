@@ -2,6 +2,7 @@
 //!
 //! Every failure is reported as one line on stderr with exit status 2.
 
+mod cache;
 mod cmd;
 mod load;
 mod npz_out;
@@ -62,6 +63,45 @@ enum Command {
         #[arg(long)]
         no_normalize: bool,
     },
+    /// Train DUO-FM without supervision on all ordered pairs of a folder of meshes.
+    Train {
+        /// Folder of training meshes (.off, .obj, .ply, .stl).
+        #[arg(long)]
+        shapes: PathBuf,
+        /// Output model (.safetensors); `MODEL.ckpt` and `MODEL.log` are written beside it.
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of epochs (each visits every ordered pair once). Default: 1.
+        #[arg(long, conflicts_with = "steps")]
+        epochs: Option<usize>,
+        /// Number of steps in all (overrides --epochs).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Continue from MODEL.ckpt.
+        #[arg(long)]
+        resume: bool,
+        /// Seed of the initialisation, pair order and dropout masks.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Cache folder for the per-shape precomputations (default: SHAPES/.duofm-cache).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Write a checkpoint every this many steps.
+        #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
+        checkpoint_every: u64,
+        /// Adam learning rate.
+        #[arg(long, default_value_t = 1e-3)]
+        lr: f64,
+        /// Weight of the scalar-map orthogonality loss ‖CCᵀ − I‖².
+        #[arg(long, default_value_t = 1.0)]
+        w_c: f64,
+        /// Weight of the complex-map orthogonality loss ‖QQᴴ − I‖² (0: no orientation term).
+        #[arg(long, default_value_t = 1.0)]
+        w_q: f64,
+        /// Start from these weights instead of a fresh initialisation.
+        #[arg(long)]
+        init: Option<PathBuf>,
+    },
     /// Write the project's generated demo mesh (an asymmetric bumpy ellipsoid).
     DemoMesh {
         /// Output file; the extension picks the format (.off, .obj or .ply).
@@ -92,6 +132,33 @@ fn main() -> ExitCode {
             no_normalize,
         } => cmd::operators(&mesh, &out, !no_normalize, k, kq),
         Command::DemoMesh { out, level } => cmd::demo_mesh(&out, level),
+        Command::Train {
+            shapes,
+            out,
+            epochs,
+            steps,
+            resume,
+            seed,
+            cache,
+            checkpoint_every,
+            lr,
+            w_c,
+            w_q,
+            init,
+        } => cmd::train(cmd::TrainArgs {
+            shapes,
+            out,
+            epochs,
+            steps,
+            resume,
+            seed,
+            cache,
+            checkpoint_every: checkpoint_every as usize,
+            lr,
+            w_c,
+            w_q,
+            init,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

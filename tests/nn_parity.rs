@@ -160,7 +160,18 @@ fn fmap_layers_and_loss_match_torch() {
         feats.push(out.iter().map(|&v| v as f64).collect::<Vec<f64>>());
         inputs.push((inp, x));
     }
-    let o = pair_loss(&pa, &pb, &feats[0], &feats[1], 128, &p, true).unwrap();
+    let mut g1 = vec![0.0; feats[0].len()];
+    let mut g2 = vec![0.0; feats[1].len()];
+    let o = pair_loss(
+        &pa,
+        &pb,
+        &feats[0],
+        &feats[1],
+        128,
+        &p,
+        Some((&mut g1, &mut g2)),
+    )
+    .unwrap();
     let ec = rel(&o.c, &r["C"].to_f64().unwrap());
     let eq = crel(&o.q, &r["Q"].to_c128().unwrap());
     let want_loss = r["loss"].to_f64().unwrap()[0];
@@ -172,7 +183,7 @@ fn fmap_layers_and_loss_match_torch() {
     assert!(ec < 1e-4 && eq < 1e-4 && el < 1e-4);
     // Gradient through both networks.
     let mut grads = vec![0.0f32; net.layout.total];
-    for (i, g) in [&o.grad_f1, &o.grad_f2].into_iter().enumerate() {
+    for (i, g) in [&g1, &g2].into_iter().enumerate() {
         let gf: Vec<f32> = g.iter().map(|&v| v as f32).collect();
         let (inp, x) = &inputs[i];
         net.backward(inp, x, &mut tapes[i], &gf, &mut grads, None)

@@ -42,6 +42,7 @@ pub mod mesh;
 pub mod nn;
 pub mod scalar;
 pub mod sparse;
+pub mod train;
 
 pub use error::{Error, Result};
 pub use num_complex::Complex64;

@@ -21,6 +21,20 @@ pub fn operators(
     k: usize,
     kq: usize,
 ) -> Result<(), String> {
+    let (bytes, summary) = precompute_npz(path, normalize, k, kq)?;
+    std::fs::write(out, bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    eprintln!("duofm: {summary} -> {}", out.display());
+    Ok(())
+}
+
+/// Computes a mesh's operators (and `k`/`kq` eigenpairs) as the bytes of the `.npz` that
+/// `duofm spectrum` writes, with a one-line summary of sizes and stage timings.
+pub fn precompute_npz(
+    path: &Path,
+    normalize: bool,
+    k: usize,
+    kq: usize,
+) -> Result<(Vec<u8>, String), String> {
     let t0 = Instant::now();
     let l = load(path, normalize)?;
     let ops = ShapeOperators::compute(&l.mesh).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -104,7 +118,7 @@ pub fn operators(
         .map_err(|e| format!("{name}: {e}"))?;
         stages.push(("connection spectrum", t));
     }
-    std::fs::write(out, w.finish()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    let bytes = w.finish();
     let mut detail: Vec<String> = stages
         .iter()
         .map(|(s, t)| format!("{s} {t:.3} s"))
@@ -112,15 +126,14 @@ pub fn operators(
     if let Some(mb) = peak_memory_mb() {
         detail.push(format!("peak memory {mb:.0} MB"));
     }
-    eprintln!(
-        "duofm: {} vertices, {} faces -> {} (total {:.3} s: {})",
+    let summary = format!(
+        "{} vertices, {} faces (total {:.3} s: {})",
         n,
         l.mesh.n_faces(),
-        out.display(),
         t0.elapsed().as_secs_f64(),
         detail.join(", ")
     );
-    Ok(())
+    Ok((bytes, summary))
 }
 
 /// Peak resident memory of this process (Linux `VmHWM`), in MB.

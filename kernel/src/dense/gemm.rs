@@ -142,12 +142,15 @@ impl<'a, T: Copy> MatMut<'a, T> {
     }
 }
 
-/// A micro-kernel: `acc[MR × NR] = Σ_p a[p·MR + i] · b[p·NR + j]` over `kc` steps.
+/// A micro-kernel: `acc[MR × NR] = Σ_p a[i·rsa + p·csa] · b[p·NR + j]` over `kc` steps.
+///
+/// `A` is read in place through its strides (a packed panel is `rsa = 1`, `csa = MR`), so
+/// full row panels of a row-major or column-major operand need no packing.
 ///
 /// # Safety
-/// `a` must hold `kc·mr` elements, `b` `kc·nr`, `acc` `mr·nr`, and the CPU must support the
-/// instructions the kernel was compiled for.
-pub type MicroKernel<T> = unsafe fn(usize, *const T, *const T, *mut T);
+/// Every `a[i·rsa + p·csa]` (`i < MR`, `p < kc`) must be readable, `b` must hold `kc·NR`
+/// elements and `acc` `MR·NR`, and the CPU must support the kernel's instructions.
+pub type MicroKernel<T> = unsafe fn(usize, *const T, usize, usize, *const T, *mut T);
 
 /// A micro-kernel and its tile shape.
 #[derive(Clone, Copy)]
@@ -246,10 +249,15 @@ pub fn gemm_with<T: GemmScalar>(
             let kc = KC.min(k - pc);
             pack_b(&b, pc, kc, jc, nc, nr, bp);
             let beta_eff = if pc == 0 { beta } else { T::ONE };
+            // A full row panel of an operand with a unit stride is read in place; only
+            // other layouts and the last, partial panel are packed.
+            let direct = a.cs == 1 || a.rs == 1;
             let mut ic = 0;
             while ic < m {
                 let mc = MC.min(m - ic);
-                pack_a(&a, ic, mc, pc, kc, mr, ap);
+                if !direct || mc % mr != 0 {
+                    pack_a(&a, ic, mc, pc, kc, mr, ap);
+                }
                 let mut jr = 0;
                 while jr < nc {
                     let nr_eff = nr.min(nc - jr);
@@ -257,12 +265,19 @@ pub fn gemm_with<T: GemmScalar>(
                     let mut ir = 0;
                     while ir < mc {
                         let mr_eff = mr.min(mc - ir);
-                        let apanel = &ap[(ir / mr) * mr * kc..];
-                        // SAFETY: the panels hold kc·mr and kc·nr packed elements (the
-                        // packing zero-pads partial panels) and `acc` holds mr·nr; the
-                        // kernel was selected for this CPU.
+                        let (aptr, rsa, csa) = if direct && mc % mr == 0 {
+                            // SAFETY: the view's extent was checked at construction, so
+                            // rows ic+ir..ic+ir+mr and columns pc..pc+kc are in bounds.
+                            let off = (ic + ir) * a.rs + pc * a.cs;
+                            (unsafe { a.data.as_ptr().add(off) }, a.rs, a.cs)
+                        } else {
+                            (ap[(ir / mr) * mr * kc..].as_ptr(), 1, mr)
+                        };
+                        // SAFETY: A is either in bounds in place (above) or a packed panel
+                        // of kc·mr elements (zero-padded); the B panel holds kc·nr packed
+                        // elements and `acc` mr·nr; the kernel was selected for this CPU.
                         unsafe {
-                            (kernel.f)(kc, apanel.as_ptr(), bpanel.as_ptr(), acc.as_mut_ptr())
+                            (kernel.f)(kc, aptr, rsa, csa, bpanel.as_ptr(), acc.as_mut_ptr())
                         };
                         let row0 = ic + ir;
                         let col0 = jc + jr;
@@ -381,23 +396,26 @@ fn pack_b<T: Real>(
 ///
 /// # Safety
 /// See [`MicroKernel`].
-unsafe fn kernel_portable<T: Real>(kc: usize, a: *const T, b: *const T, acc: *mut T) {
+unsafe fn kernel_portable<T: Real>(
+    kc: usize,
+    a: *const T,
+    rsa: usize,
+    csa: usize,
+    b: *const T,
+    acc: *mut T,
+) {
     const MR: usize = 4;
     const NR: usize = 4;
     let mut c = [[T::ZERO; NR]; MR];
-    // SAFETY: the caller guarantees kc·MR and kc·NR readable elements.
-    let (a, b) = unsafe {
-        (
-            core::slice::from_raw_parts(a, kc * MR),
-            core::slice::from_raw_parts(b, kc * NR),
-        )
-    };
+    // SAFETY: the caller guarantees kc·NR readable elements of `b`.
+    let b = unsafe { core::slice::from_raw_parts(b, kc * NR) };
     for p in 0..kc {
-        let ap = &a[p * MR..p * MR + MR];
         let bp = &b[p * NR..p * NR + NR];
         for i in 0..MR {
+            // SAFETY: the caller guarantees a[i·rsa + p·csa] is readable.
+            let ai = unsafe { *a.add(i * rsa + p * csa) };
             for j in 0..NR {
-                c[i][j] += ap[i] * bp[j];
+                c[i][j] += ai * bp[j];
             }
         }
     }
@@ -418,22 +436,29 @@ mod x86 {
     /// # Safety
     /// See [`super::MicroKernel`]; the CPU must support AVX-512F.
     #[target_feature(enable = "avx512f")]
-    pub unsafe fn kernel_avx512(kc: usize, a: *const f32, b: *const f32, acc: *mut f32) {
+    pub unsafe fn kernel_avx512(
+        kc: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        acc: *mut f32,
+    ) {
         const MR: usize = 12;
         let mut c0 = [_mm512_setzero_ps(); MR];
         let mut c1 = [_mm512_setzero_ps(); MR];
         let (mut a, mut b) = (a, b);
         for _ in 0..kc {
-            // SAFETY: the caller guarantees kc·12 elements of `a` and kc·32 of `b`.
+            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·32 of `b`.
             unsafe {
                 let b0 = _mm512_loadu_ps(b);
                 let b1 = _mm512_loadu_ps(b.add(16));
                 for i in 0..MR {
-                    let ai = _mm512_set1_ps(*a.add(i));
+                    let ai = _mm512_set1_ps(*a.add(i * rsa));
                     c0[i] = _mm512_fmadd_ps(ai, b0, c0[i]);
                     c1[i] = _mm512_fmadd_ps(ai, b1, c1[i]);
                 }
-                a = a.add(MR);
+                a = a.add(csa);
                 b = b.add(32);
             }
         }
@@ -451,22 +476,29 @@ mod x86 {
     /// # Safety
     /// See [`super::MicroKernel`]; the CPU must support AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
-    pub unsafe fn kernel_avx2(kc: usize, a: *const f32, b: *const f32, acc: *mut f32) {
+    pub unsafe fn kernel_avx2(
+        kc: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        acc: *mut f32,
+    ) {
         const MR: usize = 6;
         let mut c0 = [_mm256_setzero_ps(); MR];
         let mut c1 = [_mm256_setzero_ps(); MR];
         let (mut a, mut b) = (a, b);
         for _ in 0..kc {
-            // SAFETY: the caller guarantees kc·6 elements of `a` and kc·16 of `b`.
+            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·16 of `b`.
             unsafe {
                 let b0 = _mm256_loadu_ps(b);
                 let b1 = _mm256_loadu_ps(b.add(8));
                 for i in 0..MR {
-                    let ai = _mm256_set1_ps(*a.add(i));
+                    let ai = _mm256_set1_ps(*a.add(i * rsa));
                     c0[i] = _mm256_fmadd_ps(ai, b0, c0[i]);
                     c1[i] = _mm256_fmadd_ps(ai, b1, c1[i]);
                 }
-                a = a.add(MR);
+                a = a.add(csa);
                 b = b.add(16);
             }
         }
@@ -488,22 +520,29 @@ mod wasm {
     ///
     /// # Safety
     /// See [`super::MicroKernel`].
-    pub unsafe fn kernel_simd128(kc: usize, a: *const f32, b: *const f32, acc: *mut f32) {
+    pub unsafe fn kernel_simd128(
+        kc: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        acc: *mut f32,
+    ) {
         const MR: usize = 6;
         let mut c0 = [f32x4_splat(0.0); MR];
         let mut c1 = [f32x4_splat(0.0); MR];
         let (mut a, mut b) = (a, b);
         for _ in 0..kc {
-            // SAFETY: the caller guarantees kc·6 elements of `a` and kc·8 of `b`.
+            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·8 of `b`.
             unsafe {
                 let b0 = v128_load(b as *const v128);
                 let b1 = v128_load(b.add(4) as *const v128);
                 for i in 0..MR {
-                    let ai = f32x4_splat(*a.add(i));
+                    let ai = f32x4_splat(*a.add(i * rsa));
                     c0[i] = f32x4_add(c0[i], f32x4_mul(ai, b0));
                     c1[i] = f32x4_add(c1[i], f32x4_mul(ai, b1));
                 }
-                a = a.add(MR);
+                a = a.add(csa);
                 b = b.add(8);
             }
         }

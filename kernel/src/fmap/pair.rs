@@ -183,14 +183,11 @@ pub struct PairOutput {
     pub loss_q: f64,
     /// `w_C loss_c + w_Q loss_q`.
     pub loss: f64,
-    /// `∂L/∂F₁` (`n₁ × d`), when asked for.
-    pub grad_f1: Vec<f64>,
-    /// `∂L/∂F₂` (`n₂ × d`).
-    pub grad_f2: Vec<f64>,
 }
 
-/// The DUO-FM loss of a pair and (if `with_grad`) its gradients with respect to the
-/// features. `f1` is `n₁ × d`, `f2` is `n₂ × d`, both row-major.
+/// The DUO-FM loss of a pair and, when `grads = Some((g1, g2))`, its gradients with respect
+/// to the features written into `g1` (`n₁ × d`) and `g2` (`n₂ × d`). `f1` is `n₁ × d`, `f2`
+/// is `n₂ × d`, both row-major.
 pub fn pair_loss(
     s1: &PairShape,
     s2: &PairShape,
@@ -198,7 +195,7 @@ pub fn pair_loss(
     f2: &[f64],
     d: usize,
     p: &FmapParams,
-    with_grad: bool,
+    grads: Option<(&mut [f64], &mut [f64])>,
 ) -> Result<PairOutput> {
     if f1.len() != s1.n * d || f2.len() != s2.n * d {
         return Err(Error::ShapeMismatch {
@@ -233,8 +230,14 @@ pub fn pair_loss(
             what: "functional-map loss",
         });
     }
-    let (mut grad_f1, mut grad_f2) = (Vec::new(), Vec::new());
-    if with_grad {
+    if let Some((grad_f1, grad_f2)) = grads {
+        if grad_f1.len() != s1.n * d || grad_f2.len() != s2.n * d {
+            return Err(Error::ShapeMismatch {
+                what: "feature gradient buffers",
+                expected: s1.n * d,
+                got: grad_f1.len(),
+            });
+        }
         let gc: Vec<f64> = gc.iter().map(|g| g * p.w_c).collect();
         let (ga, gb) = cs.backward(&a, &b, d, &gc);
         let (mut gaq, mut gbq) = (Vec::new(), Vec::new());
@@ -246,10 +249,10 @@ pub fn pair_loss(
             gbq = y;
             kq = p.kq;
         }
-        grad_f1 = vec![0.0; s1.n * d];
-        grad_f2 = vec![0.0; s2.n * d];
-        s1.project_back(&ga, &gaq, k, kq, d, &mut grad_f1);
-        s2.project_back(&gb, &gbq, k, kq, d, &mut grad_f2);
+        grad_f1.fill(0.0);
+        grad_f2.fill(0.0);
+        s1.project_back(&ga, &gaq, k, kq, d, grad_f1);
+        s2.project_back(&gb, &gbq, k, kq, d, grad_f2);
     }
     Ok(PairOutput {
         c: cs.x,
@@ -257,7 +260,5 @@ pub fn pair_loss(
         loss_c,
         loss_q,
         loss,
-        grad_f1,
-        grad_f2,
     })
 }

@@ -52,7 +52,10 @@ pub fn forward<T: NnFloat>(
         for ch in 0..c {
             let bre = y0[ch] - y1[c + ch];
             let bim = y1[ch] + y0[c + ch];
-            g[i * ldg + ch] = (gxi[ch] * bre + gyi[ch] * bim).tanh();
+            g[i * ldg + ch] = gxi[ch] * bre + gyi[ch] * bim;
+        }
+        for v in &mut g[i * ldg..i * ldg + c] {
+            *v = v.tanh();
         }
     }
     Ok(())

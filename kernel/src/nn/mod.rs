@@ -12,6 +12,7 @@
 //!   parameter layout named like PyTorch's `state_dict`;
 //! - [`adam`]: Adam (Kingma & Ba 2015) as PyTorch implements it;
 //! - [`rng`]: the seeded generator behind initialisation and dropout masks;
+//! - [`fast_math`]: a vectorisable `f32` `tanh`;
 //! - [`shape_input`]: one shape's precomputed operators converted to the network's scalar.
 //! - [`weights`]: loading and saving the parameters as safetensors under PyTorch names.
 //!
@@ -22,6 +23,7 @@
 pub mod adam;
 pub mod block;
 pub mod diffusion;
+pub mod fast_math;
 pub mod gradient_features;
 pub mod linear;
 pub mod network;
@@ -46,14 +48,19 @@ pub trait NnFloat: GemmScalar {
     fn max(self, other: Self) -> Self;
 }
 
+// With `std` the platform's libm (glibc's is several times faster than the portable
+// `libm` crate for `tanhf`); without it the `libm` crate.
 impl NnFloat for f32 {
     #[inline]
     fn exp(self) -> f32 {
-        libm::expf(self)
+        #[cfg(feature = "std")]
+        return f32::exp(self);
+        #[cfg(not(feature = "std"))]
+        return libm::expf(self);
     }
-    #[inline]
+    #[inline(always)]
     fn tanh(self) -> f32 {
-        libm::tanhf(self)
+        fast_math::tanh_f32(self)
     }
     #[inline]
     fn max(self, other: f32) -> f32 {
@@ -68,11 +75,17 @@ impl NnFloat for f32 {
 impl NnFloat for f64 {
     #[inline]
     fn exp(self) -> f64 {
-        libm::exp(self)
+        #[cfg(feature = "std")]
+        return f64::exp(self);
+        #[cfg(not(feature = "std"))]
+        return libm::exp(self);
     }
     #[inline]
     fn tanh(self) -> f64 {
-        libm::tanh(self)
+        #[cfg(feature = "std")]
+        return f64::tanh(self);
+        #[cfg(not(feature = "std"))]
+        return libm::tanh(self);
     }
     #[inline]
     fn max(self, other: f64) -> f64 {

@@ -1,0 +1,93 @@
+//! Timing of DiffusionNet and of one DUO-FM training step on a pair of precomputed shapes.
+//!
+//! ```text
+//! duofm spectrum A.off --out a.npz && duofm spectrum B.off --out b.npz
+//! cargo bench --bench train_step -- a.npz b.npz [REPS]
+//! ```
+//! Prints: eval forward of shape A; forward+backward of shape A (training mode); the
+//! map layers and loss with gradients; one full step (both shapes, maps, loss, backward,
+//! Adam) on one thread and on two.
+
+use duofm_kernel::fmap::FmapParams;
+use duofm_kernel::io::shape_npz::ShapeData;
+use duofm_kernel::nn::{DiffusionNet, Mode, NetConfig, Tape};
+use duofm_kernel::train::{TrainShape, Trainer};
+use std::time::Instant;
+
+fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
+    f();
+    let mut b = f64::INFINITY;
+    for _ in 0..reps {
+        let t = Instant::now();
+        f();
+        b = b.min(t.elapsed().as_secs_f64());
+    }
+    b
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    if args.len() < 2 {
+        eprintln!("usage: cargo bench --bench train_step -- A.npz B.npz [REPS]");
+        std::process::exit(2);
+    }
+    let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
+    let fm = FmapParams::default();
+    let load = |p: &str| {
+        let d = ShapeData::from_npz(&std::fs::read(p).unwrap()).unwrap();
+        TrainShape::new(&d, &fm).unwrap()
+    };
+    let (a, b) = (load(&args[0]), load(&args[1]));
+    println!("shapes: {} and {} vertices", a.n(), b.n());
+    let net = DiffusionNet::<f32>::new(NetConfig::default(), 0).unwrap();
+    let mut tape = Tape::new();
+    let mut out = vec![0.0f32; a.n() * 128];
+    let t_eval = best(reps, || {
+        net.forward(&a.input, &a.wks, Mode::Eval, &mut tape, &mut out)
+            .unwrap();
+    });
+    let mut grads = vec![0.0f32; net.layout.total];
+    let dout = vec![1e-3f32; a.n() * 128];
+    let t_fb = best(reps, || {
+        net.forward(
+            &a.input,
+            &a.wks,
+            Mode::Train { seed: 1 },
+            &mut tape,
+            &mut out,
+        )
+        .unwrap();
+        net.backward(&a.input, &a.wks, &mut tape, &dout, &mut grads, None)
+            .unwrap();
+    });
+    let fl = |n: usize| {
+        // Dense products of one forward pass (multiply-adds × 2).
+        let (c, k) = (128.0, 128.0);
+        let n = n as f64;
+        2.0 * (n * c * c * 2.0
+            + 4.0 * (2.0 * n * k * c + 2.0 * n * c * 2.0 * c + n * (3.0 * c * c + 2.0 * c * c)))
+    };
+    println!(
+        "eval forward (A)            {:8.1} ms   {:6.1} GFLOP/s",
+        t_eval * 1e3,
+        fl(a.n()) / t_eval / 1e9
+    );
+    println!(
+        "forward+backward (A, train) {:8.1} ms   {:6.1} GFLOP/s",
+        t_fb * 1e3,
+        3.0 * fl(a.n()) / t_fb / 1e9
+    );
+    for (name, par) in [("1 thread", false), ("2 threads", true)] {
+        let mut tr = Trainer::new(net.clone(), fm);
+        tr.parallel = par;
+        let mut s = 0;
+        let t = best(reps, || {
+            s += 1;
+            tr.step(&a, &b, s).unwrap();
+        });
+        println!("training step, {name:<9}      {:8.1} ms", t * 1e3);
+    }
+}

@@ -1,0 +1,243 @@
+//! One unsupervised DUO-FM training step on a pair of shapes (digest §4d): both
+//! DiffusionNets forward (training mode, dropout), the map layers and loss, both backward,
+//! and one Adam update of the shared weights. Ground truth is never involved.
+//!
+//! With the `parallel` feature the two shapes' forward and backward passes run on two
+//! threads (they share only the read-only weights; each has its own tape and gradient
+//! buffer, summed before the update). All buffers are reused across steps.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::descriptors::{wks, WksParams};
+use crate::error::{Error, Result};
+use crate::fmap::{pair_loss, spectral_gradient, FmapParams, PairShape};
+use crate::io::shape_npz::ShapeData;
+use crate::nn::{Adam, DiffusionNet, Mode, ShapeInput, Tape};
+
+/// Everything a training step needs of one shape, converted once.
+#[derive(Clone, Debug)]
+pub struct TrainShape {
+    /// Network operators (f32).
+    pub input: ShapeInput<f32>,
+    /// WKS input features (`n × 128`, f32).
+    pub wks: Vec<f32>,
+    /// Map-layer data (f64).
+    pub pair: PairShape,
+}
+
+impl TrainShape {
+    /// Prepares a shape from its precomputation. `fmap.kq = 0` skips the complex basis
+    /// (then the mesh need not be closed and manifold).
+    pub fn new(s: &ShapeData, fmap: &FmapParams) -> Result<Self> {
+        let n = s.n();
+        let w = wks(&s.evals, &s.evecs, n, &WksParams::default())?;
+        let sg = if fmap.kq > 0 {
+            let gc = s.grad_c.as_ref().ok_or(Error::InvalidParameter {
+                what: "the precomputation has no complex spectrum (run `duofm spectrum` with --kq 20)",
+            })?;
+            spectral_gradient(&s.cevecs, s.cevals.len(), gc)?
+        } else {
+            Vec::new()
+        };
+        Ok(TrainShape {
+            input: ShapeInput::from_f64(&s.evecs, &s.evals, &s.mass, &s.grad_x, &s.grad_y)?,
+            wks: w.iter().map(|&v| v as f32).collect(),
+            pair: PairShape::new(&s.evecs, &s.evals, &s.mass, sg, &s.cevals, fmap)?,
+        })
+    }
+
+    /// Vertices.
+    pub fn n(&self) -> usize {
+        self.input.n
+    }
+}
+
+/// Losses of one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Total loss.
+    pub loss: f64,
+    /// `‖CCᵀ − I‖²`.
+    pub loss_c: f64,
+    /// `‖QQᴴ − I‖²`.
+    pub loss_q: f64,
+}
+
+#[derive(Clone, Debug)]
+struct Side {
+    tape: Tape<f32>,
+    out: Vec<f32>,
+    grads: Vec<f32>,
+    gf: Vec<f32>,
+    /// `out` in f64 for the map layers, and the f64 gradient they return.
+    out64: Vec<f64>,
+    gf64: Vec<f64>,
+}
+
+/// The network, its optimiser state and the per-shape buffers.
+#[derive(Clone, Debug)]
+pub struct Trainer {
+    /// The network being trained.
+    pub net: DiffusionNet<f32>,
+    /// Adam state.
+    pub adam: Adam<f32>,
+    /// Map-layer and loss settings.
+    pub fmap: FmapParams,
+    /// Run the two shapes on two threads (needs the `parallel` feature).
+    pub parallel: bool,
+    sides: [Side; 2],
+}
+
+fn run_side(net: &DiffusionNet<f32>, s: &TrainShape, mode: Mode, side: &mut Side) -> Result<()> {
+    let c_out = net.config.c_out;
+    side.out.resize(s.n() * c_out, 0.0);
+    net.forward(&s.input, &s.wks, mode, &mut side.tape, &mut side.out)
+}
+
+fn back_side(net: &DiffusionNet<f32>, s: &TrainShape, side: &mut Side) -> Result<()> {
+    side.grads.iter_mut().for_each(|g| *g = 0.0);
+    net.backward(
+        &s.input,
+        &s.wks,
+        &mut side.tape,
+        &side.gf,
+        &mut side.grads,
+        None,
+    )
+}
+
+impl Trainer {
+    /// A trainer for `net` with fresh Adam state (DUO-FM's settings).
+    pub fn new(net: DiffusionNet<f32>, fmap: FmapParams) -> Self {
+        let total = net.layout.total;
+        let side = || Side {
+            tape: Tape::new(),
+            out: Vec::new(),
+            grads: vec![0.0; total],
+            gf: Vec::new(),
+            out64: Vec::new(),
+            gf64: Vec::new(),
+        };
+        Trainer {
+            adam: Adam::new(total),
+            net,
+            fmap,
+            parallel: cfg!(feature = "parallel"),
+            sides: [side(), side()],
+        }
+    }
+
+    /// The loss of a pair in evaluation mode (no dropout, no update).
+    pub fn evaluate(&mut self, a: &TrainShape, b: &TrainShape) -> Result<StepReport> {
+        self.forward_both(a, b, Mode::Eval, Mode::Eval)?;
+        let o = self.map_layers(a, b, false)?;
+        Ok(o)
+    }
+
+    fn forward_both(&mut self, a: &TrainShape, b: &TrainShape, ma: Mode, mb: Mode) -> Result<()> {
+        let net = &self.net;
+        let [s0, s1] = &mut self.sides;
+        #[cfg(feature = "parallel")]
+        if self.parallel {
+            let (r0, r1) = std::thread::scope(|sc| {
+                let h = sc.spawn(|| run_side(net, b, mb, s1));
+                let r0 = run_side(net, a, ma, s0);
+                (
+                    r0,
+                    h.join().unwrap_or(Err(Error::InvalidParameter {
+                        what: "worker thread panicked",
+                    })),
+                )
+            });
+            return r0.and(r1);
+        }
+        run_side(net, a, ma, s0)?;
+        run_side(net, b, mb, s1)
+    }
+
+    fn map_layers(
+        &mut self,
+        a: &TrainShape,
+        b: &TrainShape,
+        with_grad: bool,
+    ) -> Result<StepReport> {
+        let d = self.net.config.c_out;
+        for side in &mut self.sides {
+            side.out64.clear();
+            side.out64.extend(side.out.iter().map(|&v| v as f64));
+            side.gf64.resize(side.out.len(), 0.0);
+        }
+        let [s0, s1] = &mut self.sides;
+        let grads = if with_grad {
+            Some((&mut s0.gf64[..], &mut s1.gf64[..]))
+        } else {
+            None
+        };
+        let o = pair_loss(&a.pair, &b.pair, &s0.out64, &s1.out64, d, &self.fmap, grads)?;
+        if with_grad {
+            for side in &mut self.sides {
+                side.gf.clear();
+                side.gf.extend(side.gf64.iter().map(|&v| v as f32));
+            }
+        }
+        Ok(StepReport {
+            loss: o.loss,
+            loss_c: o.loss_c,
+            loss_q: o.loss_q,
+        })
+    }
+
+    /// One training step on the ordered pair (`a` → `b`); `seed` draws the dropout masks.
+    pub fn step(&mut self, a: &TrainShape, b: &TrainShape, seed: u64) -> Result<StepReport> {
+        self.net.clamp_times();
+        self.forward_both(
+            a,
+            b,
+            Mode::Train { seed },
+            Mode::Train {
+                seed: seed ^ 0x5DEE_CE66_D1CE_5EED,
+            },
+        )?;
+        let rep = self.map_layers(a, b, true)?;
+        {
+            let net = &self.net;
+            let [s0, s1] = &mut self.sides;
+            #[cfg(feature = "parallel")]
+            let done = if self.parallel {
+                let (r0, r1) = std::thread::scope(|sc| {
+                    let h = sc.spawn(|| back_side(net, b, s1));
+                    let r0 = back_side(net, a, s0);
+                    (
+                        r0,
+                        h.join().unwrap_or(Err(Error::InvalidParameter {
+                            what: "worker thread panicked",
+                        })),
+                    )
+                });
+                r0?;
+                r1?;
+                true
+            } else {
+                false
+            };
+            #[cfg(not(feature = "parallel"))]
+            let done = false;
+            if !done {
+                back_side(net, a, s0)?;
+                back_side(net, b, s1)?;
+            }
+        }
+        let [s0, s1] = &mut self.sides;
+        for (g, &h) in s0.grads.iter_mut().zip(&s1.grads) {
+            *g += h;
+        }
+        self.adam.step(&mut self.net.params, &s0.grads)?;
+        Ok(rep)
+    }
+
+    /// The network outputs of the last forward pass (`a`'s and `b`'s features).
+    pub fn features(&self) -> (&[f32], &[f32]) {
+        (&self.sides[0].out, &self.sides[1].out)
+    }
+}
