@@ -40,6 +40,7 @@ pub mod geometry;
 pub mod io;
 pub mod mesh;
 pub mod nn;
+pub mod precompute;
 pub mod scalar;
 pub mod sparse;
 pub mod train;

@@ -1,0 +1,394 @@
+//! Finite-difference checks (central differences, `f64`) of every hand-written backward
+//! pass, on a real FAUST_r shape: each layer, one block (training mode, fixed dropout
+//! masks), the whole network, and the complete DUO-FM loss (both networks and both map
+//! layers). For a random direction `u`, `(L(θ + h u) − L(θ − h u)) / 2h` must agree with
+//! `⟨∇L, u⟩` to a relative `1e-6`.
+
+mod common;
+
+use duofm_kernel::descriptors::{wks, WksParams};
+use duofm_kernel::fmap::{pair_loss, spectral_gradient, FmapParams, PairShape};
+use duofm_kernel::io::shape_npz::ShapeData;
+use duofm_kernel::mesh::{clean, normalize_unit_area};
+use duofm_kernel::nn::block::{self, BlockTape, Scratch};
+use duofm_kernel::nn::rng::Rng;
+use duofm_kernel::nn::{diffusion, gradient_features, linear};
+use duofm_kernel::nn::{DiffusionNet, Mode, NetConfig, ShapeInput, Tape};
+use duofm_kernel::precompute::precompute;
+
+/// Step for the layers with bounded third derivatives (linear, diffusion): central
+/// differences err by `O(h²)` there, so a larger step keeps rounding error small.
+const H_SMOOTH: f64 = 1e-4;
+/// Step for the gradient features (large curvature: the gradient operators scale like one
+/// over the edge length).
+const H_SMALL: f64 = 1e-6;
+/// Step for the map layers alone (smooth in features of unit scale; the loss carries
+/// rounding noise near 1e-13 relative, so smaller steps lose digits).
+const H_MAP: f64 = 1e-2;
+/// Steps for anything with ReLUs (see [`check`]).
+const H_KINKED: [f64; 3] = [1e-6, 5e-7, 2e-6];
+const TOL: f64 = 1e-6;
+
+fn faust(name: &str) -> Option<ShapeData> {
+    let dir = common::data_dir()?;
+    let r = common::read(&dir.join(format!("FAUST_r/shapes_test/{name}.off")));
+    let (mut m, _) = clean(&r.mesh).unwrap();
+    normalize_unit_area(&mut m).unwrap();
+    Some(precompute(&m, 128, 20).unwrap())
+}
+
+fn randv(rng: &mut Rng, n: usize, scale: f64) -> Vec<f64> {
+    (0..n).map(|_| rng.uniform_in(-scale, scale)).collect()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Checks `grad` of `f` at `x0` along two random unit directions with central differences
+/// at each step in `steps`, taking the best step.
+///
+/// A function with ReLUs is only piecewise smooth: a difference whose step straddles a kink
+/// is wrong by up to the kink's jump, however right the gradient is, and the full network
+/// has ~10⁶ kinks. Rounding in the `f64` loss (about 1e-13 relative) rules out steps much
+/// below 1e-6. So kinked functions are differenced at three nearby steps (a step that
+/// crosses a kink disagrees with the others) and the best agreement must be within 1e-6;
+/// a wrong gradient fails at every step. Smooth layers use one step.
+fn check(
+    what: &str,
+    f: &mut dyn FnMut(&[f64]) -> f64,
+    x0: &[f64],
+    grad: &[f64],
+    steps: &[f64],
+    rng: &mut Rng,
+) {
+    for t in 0..2 {
+        // A unit-length direction: the step in parameter space is then `h`.
+        let mut u = randv(rng, x0.len(), 1.0);
+        let norm = dot(&u, &u).sqrt();
+        u.iter_mut().for_each(|v| *v /= norm);
+        let an = dot(grad, &u);
+        let mut best = f64::INFINITY;
+        for &h in steps {
+            let plus: Vec<f64> = x0.iter().zip(&u).map(|(x, d)| x + h * d).collect();
+            let minus: Vec<f64> = x0.iter().zip(&u).map(|(x, d)| x - h * d).collect();
+            let fd = (f(&plus) - f(&minus)) / (2.0 * h);
+            let e = (fd - an).abs() / an.abs().max(1e-300);
+            println!("{what} (direction {t}, h = {h:.0e}): analytic {an:.10e}, finite difference {fd:.10e}, relative error {e:.1e}");
+            best = best.min(e);
+        }
+        assert!(best < TOL, "{what}: relative error {best:.2e}");
+    }
+}
+
+fn input_of(s: &ShapeData) -> ShapeInput<f64> {
+    ShapeInput::from_f64(&s.evecs, &s.evals, &s.mass, &s.grad_x, &s.grad_y).unwrap()
+}
+
+#[test]
+fn layers_blocks_network_and_loss_match_finite_differences() {
+    let Some(sa) = faust("tr_reg_080") else {
+        return;
+    };
+    let Some(sb) = faust("tr_reg_081") else {
+        return;
+    };
+    let mut rng = Rng::new(42);
+    let s = input_of(&sa);
+    let n = s.n;
+    let c = 16; // channels for the layer checks (the network check uses the full width)
+    let mut work = vec![0.0f64; duofm_kernel::dense::gemm_req()];
+
+    // Linear layer: L = Σ R ⊙ (X Wᵀ + b), with respect to [W, b, X].
+    {
+        let (inp, out) = (24, c);
+        let x = randv(&mut rng, n * inp, 1.0);
+        let w = randv(&mut rng, out * inp, 0.3);
+        let b = randv(&mut rng, out, 0.3);
+        let r = randv(&mut rng, n * out, 1.0);
+        let mut y = vec![0.0; n * out];
+        let mut wk = work.clone();
+        let mut eval = |th: &[f64]| {
+            let (w, rest) = th.split_at(out * inp);
+            let (b, x) = rest.split_at(out);
+            linear::forward(&[(x, inp)], n, w, Some(b), out, inp, &mut y, &mut wk).unwrap();
+            dot(&y, &r)
+        };
+        let mut th = w.clone();
+        th.extend(&b);
+        th.extend(&x);
+        let (mut dw, mut db, mut dx) = (vec![0.0; out * inp], vec![0.0; out], vec![0.0; n * inp]);
+        linear::backward(
+            &[(&x, inp)],
+            n,
+            &w,
+            out,
+            inp,
+            &r,
+            &mut dw,
+            &mut db,
+            &mut [Some(&mut dx)],
+            false,
+            &mut work,
+        )
+        .unwrap();
+        let mut g = dw;
+        g.extend(db);
+        g.extend(dx);
+        check("linear", &mut eval, &th, &g, &[H_SMOOTH], &mut rng);
+    }
+
+    // Learned spectral diffusion: with respect to [t, x].
+    {
+        let x = randv(&mut rng, n * c, 1.0);
+        let t: Vec<f64> = (0..c).map(|_| rng.uniform_in(1e-4, 5e-2)).collect();
+        let r = randv(&mut rng, n * c, 1.0);
+        let s = &s;
+        let run = move |th: &[f64], xs: &mut Vec<f64>| {
+            let (mut xd, mut mx, mut ks) = (vec![0.0; n * c], vec![0.0; n * c], vec![0.0; s.k * c]);
+            let mut wk = vec![0.0f64; duofm_kernel::dense::gemm_req()];
+            let (t, x) = th.split_at(c);
+            diffusion::forward(s, t, x, c, c, xs, &mut xd, c, &mut mx, &mut ks, &mut wk).unwrap();
+            xd
+        };
+        let rr = r.clone();
+        let mut eval = |th: &[f64]| dot(&run(th, &mut vec![0.0; s.k * c]), &rr);
+        let mut th = t.clone();
+        th.extend(&x);
+        let mut xs0 = vec![0.0; s.k * c];
+        run(&th, &mut xs0);
+        let mut ks = vec![0.0; s.k * c];
+        let (mut dt, mut dx, mut nc) = (vec![0.0; c], vec![0.0; n * c], vec![0.0; n * c]);
+        diffusion::backward(
+            s, &t, &xs0, c, &r, c, &mut dt, &mut dx, c, &mut ks, &mut nc, &mut work,
+        )
+        .unwrap();
+        let mut g = dt;
+        g.extend(dx);
+        check("diffusion", &mut eval, &th, &g, &[H_SMOOTH], &mut rng);
+    }
+
+    // Gradient features: with respect to [A_re; A_im, x_d].
+    {
+        let xd = randv(&mut rng, n * c, 1.0);
+        let wcat = randv(&mut rng, 2 * c * c, 0.5);
+        let r = randv(&mut rng, n * c, 1.0);
+        let s = &s;
+        let run = move |th: &[f64]| {
+            let (mut gxy, mut y, mut g) =
+                (vec![0.0; 2 * n * c], vec![0.0; 4 * n * c], vec![0.0; n * c]);
+            let mut wk = vec![0.0f64; duofm_kernel::dense::gemm_req()];
+            let (w, x) = th.split_at(2 * c * c);
+            gradient_features::forward(s, w, x, c, c, &mut gxy, &mut y, &mut g, c, &mut wk)
+                .unwrap();
+            (gxy, y, g)
+        };
+        let rr = r.clone();
+        let mut eval = |th: &[f64]| dot(&run(th).2, &rr);
+        let mut th = wcat.clone();
+        th.extend(&xd);
+        let (gxy0, y0, g0) = run(&th);
+        let (mut dw, mut dxd, mut dy, mut dgxy) = (
+            vec![0.0; 2 * c * c],
+            vec![0.0; n * c],
+            vec![0.0; 4 * n * c],
+            vec![0.0; 2 * n * c],
+        );
+        gradient_features::backward(
+            s, &wcat, &gxy0, &y0, &g0, c, &r, c, c, &mut dw, &mut dxd, c, &mut dy, &mut dgxy,
+            &mut work,
+        )
+        .unwrap();
+        let mut gr = dw;
+        gr.extend(dxd);
+        check(
+            "gradient features",
+            &mut eval,
+            &th,
+            &gr,
+            &[H_SMALL],
+            &mut rng,
+        );
+    }
+
+    // One block in training mode (dropout masks fixed by the seed): [block params, x].
+    {
+        let cfg = NetConfig {
+            c_in: c,
+            c_out: c,
+            width: c,
+            n_blocks: 1,
+            mlp_hidden: vec![c, c],
+            dropout: 0.5,
+        };
+        let mut net = DiffusionNet::<f64>::new(cfg.clone(), 3).unwrap();
+        let lay = net.layout.blocks[0].clone();
+        for tt in &mut net.params[lay.time..lay.time + c] {
+            *tt = rng.uniform_in(1e-4, 5e-2);
+        }
+        let total = net.layout.total;
+        let x = randv(&mut rng, n * c, 1.0);
+        let r = randv(&mut rng, n * c, 1.0);
+        let hidden = cfg.mlp_hidden.clone();
+        let run = |th: &[f64]| {
+            let mut bt = BlockTape::default();
+            bt.prepare(n, s.k, c, &hidden, true);
+            let mut sc = Scratch::default();
+            sc.prepare(n, s.k, c, c);
+            let mut out = vec![0.0; n * c];
+            let (p, x) = th.split_at(total);
+            bt.x[..n * c].copy_from_slice(x);
+            let mut rng = Rng::new(77);
+            block::forward(
+                &s,
+                p,
+                &lay,
+                c,
+                &mut bt,
+                &mut sc,
+                Some((0.5, &mut rng)),
+                &mut out,
+            )
+            .unwrap();
+            (dot(&out, &r), bt)
+        };
+        let mut eval = |th: &[f64]| run(th).0;
+        let mut th = net.params.clone();
+        th.extend(&x);
+        let (_, bt) = run(&th);
+        let mut grads = vec![0.0; total];
+        let mut dx = vec![0.0; n * c];
+        let mut sc2 = Scratch::default();
+        sc2.prepare(n, s.k, c, c);
+        block::backward(
+            &s,
+            &net.params,
+            &lay,
+            c,
+            &bt,
+            true,
+            &mut sc2,
+            &r,
+            &mut grads,
+            &mut dx,
+        )
+        .unwrap();
+        grads.extend(dx);
+        check(
+            "block (train mode)",
+            &mut eval,
+            &th,
+            &grads,
+            &H_KINKED,
+            &mut rng,
+        );
+    }
+
+    // The whole DUO-FM network (full size, training mode) on WKS input: [params, input].
+    let wk_a = wks(&sa.evals, &sa.evecs, n, &WksParams::default()).unwrap();
+    let mut net = DiffusionNet::<f64>::new(NetConfig::default(), 5).unwrap();
+    for b in net.layout.blocks.clone() {
+        for tt in &mut net.params[b.time..b.time + 128] {
+            *tt = rng.uniform_in(1e-4, 5e-2);
+        }
+    }
+    let total = net.layout.total;
+    {
+        let r = randv(&mut rng, n * 128, 1.0);
+        let mut tape = Tape::new();
+        let mut out = vec![0.0; n * 128];
+        let cfg = net.config.clone();
+        let mut eval = |th: &[f64]| {
+            let (p, x) = th.split_at(total);
+            let nt = DiffusionNet::from_params(cfg.clone(), p.to_vec()).unwrap();
+            nt.forward(&s, x, Mode::Train { seed: 9 }, &mut tape, &mut out)
+                .unwrap();
+            dot(&out, &r)
+        };
+        let mut th = net.params.clone();
+        th.extend(&wk_a);
+        let mut tape0 = Tape::new();
+        let mut out0 = vec![0.0; n * 128];
+        net.forward(&s, &wk_a, Mode::Train { seed: 9 }, &mut tape0, &mut out0)
+            .unwrap();
+        let mut grads = vec![0.0; total];
+        let mut dinp = vec![0.0; n * 128];
+        net.backward(&s, &wk_a, &mut tape0, &r, &mut grads, Some(&mut dinp))
+            .unwrap();
+        grads.extend(dinp);
+        check(
+            "whole network (train mode)",
+            &mut eval,
+            &th,
+            &grads,
+            &H_KINKED,
+            &mut rng,
+        );
+    }
+
+    // The complete loss: both networks, C and Q layers, ‖CCᵀ−I‖² + ‖QQᴴ−I‖².
+    {
+        let p = FmapParams::default();
+        let sb_in = input_of(&sb);
+        let wk_b = wks(&sb.evals, &sb.evecs, sb.n(), &WksParams::default()).unwrap();
+        let ps = |d: &ShapeData| {
+            let sg =
+                spectral_gradient(&d.cevecs, d.cevals.len(), d.grad_c.as_ref().unwrap()).unwrap();
+            PairShape::new(&d.evecs, &d.evals, &d.mass, sg, &d.cevals, &p).unwrap()
+        };
+        let (pa, pb) = (ps(&sa), ps(&sb));
+        // The map layers and loss alone, with respect to the features (smooth).
+        {
+            let fa0 = randv(&mut rng, n * 128, 1.0);
+            let fb0 = randv(&mut rng, sb.n() * 128, 1.0);
+            let mut eval = |th: &[f64]| {
+                let (a, b) = th.split_at(n * 128);
+                pair_loss(&pa, &pb, a, b, 128, &p, None).unwrap().loss
+            };
+            let (mut ga, mut gb) = (vec![0.0; n * 128], vec![0.0; sb.n() * 128]);
+            pair_loss(&pa, &pb, &fa0, &fb0, 128, &p, Some((&mut ga, &mut gb))).unwrap();
+            let mut th = fa0.clone();
+            th.extend(&fb0);
+            ga.extend(gb);
+            check(
+                "map layers C, Q and loss",
+                &mut eval,
+                &th,
+                &ga,
+                &[H_MAP],
+                &mut rng,
+            );
+        }
+        let cfg = net.config.clone();
+        let run = |th: &[f64]| {
+            let (mut ta, mut tb) = (Tape::new(), Tape::new());
+            let (mut fa, mut fb) = (vec![0.0; n * 128], vec![0.0; sb.n() * 128]);
+            let nt = DiffusionNet::from_params(cfg.clone(), th.to_vec()).unwrap();
+            nt.forward(&s, &wk_a, Mode::Train { seed: 1 }, &mut ta, &mut fa)
+                .unwrap();
+            nt.forward(&sb_in, &wk_b, Mode::Train { seed: 2 }, &mut tb, &mut fb)
+                .unwrap();
+            let l = pair_loss(&pa, &pb, &fa, &fb, 128, &p, None).unwrap().loss;
+            (l, ta, tb, fa, fb)
+        };
+        let mut eval = |th: &[f64]| run(th).0;
+        let (loss0, mut ta, mut tb, fa, fb) = run(&net.params);
+        let (mut ga, mut gb) = (vec![0.0; n * 128], vec![0.0; sb.n() * 128]);
+        let o = pair_loss(&pa, &pb, &fa, &fb, 128, &p, Some((&mut ga, &mut gb))).unwrap();
+        assert_eq!(o.loss, loss0);
+        println!("loss {:.6} (C {:.6}, Q {:.6})", o.loss, o.loss_c, o.loss_q);
+        let mut grads = vec![0.0; total];
+        net.backward(&s, &wk_a, &mut ta, &ga, &mut grads, None)
+            .unwrap();
+        net.backward(&sb_in, &wk_b, &mut tb, &gb, &mut grads, None)
+            .unwrap();
+        check(
+            "complete DUO-FM loss",
+            &mut eval,
+            &net.params,
+            &grads,
+            &H_KINKED,
+            &mut rng,
+        );
+    }
+}
