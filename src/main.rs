@@ -6,6 +6,7 @@ mod cache;
 mod cmd;
 mod load;
 mod npz_out;
+mod pipeline;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -102,6 +103,49 @@ enum Command {
         #[arg(long)]
         init: Option<PathBuf>,
     },
+    /// Match mesh A to mesh B: one target vertex index per source vertex.
+    Match {
+        /// Source mesh.
+        a: PathBuf,
+        /// Target mesh.
+        b: PathBuf,
+        /// Model weights (.safetensors); default: the model shipped with duofm.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Output map: one 0-based index of B's vertices per line, in A's vertex order.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write B as a PLY coloured by the colours of A it is matched to.
+        #[arg(long)]
+        color_out: Option<PathBuf>,
+        /// Refine the map with ZoomOut (30 → 100 eigenvectors, step 3).
+        #[arg(long)]
+        zoomout: bool,
+    },
+    /// Score a model on a benchmark: geodesic error ×100 and mirror fraction per pair.
+    Eval {
+        /// Folder of meshes.
+        #[arg(long)]
+        shapes: PathBuf,
+        /// Folder of ground-truth `NAME.vts` (and `NAME.sym.vts`) files.
+        #[arg(long)]
+        corres: PathBuf,
+        /// Pairs to evaluate (two names per line); default: all ordered pairs.
+        #[arg(long)]
+        pairs: Option<PathBuf>,
+        /// Model weights; default: the shipped model.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Refine each map with ZoomOut.
+        #[arg(long)]
+        zoomout: bool,
+        /// Cache folder for the precomputations (default: SHAPES/.duofm-cache).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+    },
     /// Write the project's generated demo mesh (an asymmetric bumpy ellipsoid).
     DemoMesh {
         /// Output file; the extension picks the format (.off, .obj or .ply).
@@ -132,6 +176,38 @@ fn main() -> ExitCode {
             no_normalize,
         } => cmd::operators(&mesh, &out, !no_normalize, k, kq),
         Command::DemoMesh { out, level } => cmd::demo_mesh(&out, level),
+        Command::Match {
+            a,
+            b,
+            model,
+            out,
+            color_out,
+            zoomout,
+        } => cmd::match_meshes(
+            &a,
+            &b,
+            model.as_deref(),
+            &out,
+            color_out.as_deref(),
+            zoomout,
+        ),
+        Command::Eval {
+            shapes,
+            corres,
+            pairs,
+            model,
+            json,
+            zoomout,
+            cache,
+        } => cmd::eval(cmd::EvalArgs {
+            shapes,
+            corres,
+            pairs,
+            model,
+            json,
+            zoomout,
+            cache,
+        }),
         Command::Train {
             shapes,
             out,

@@ -1,11 +1,15 @@
 //! The subcommands, one file each.
 
 mod demo_mesh;
+mod eval;
 mod info;
+mod matching;
 mod operators;
-mod train;
+pub mod train;
 
 pub use demo_mesh::demo_mesh;
+pub use eval::{eval, EvalArgs};
 pub use info::info;
+pub use matching::match_meshes;
 pub use operators::{operators, precompute_npz};
 pub use train::{train, TrainArgs};

@@ -3,6 +3,7 @@
 //! - [`kd_tree`]: an exact k-d tree for nearest neighbours in `d` dimensions (`d = 50` is
 //!   the main use: DUO-FM turns a functional map into a vertex map by querying the rows of
 //!   `Φ1[:, :50]` against those of `Φ2[:, :50]·C`, digest §4e);
+//! - [`extract`]: vertex maps from functional maps, and ZoomOut refinement;
 //! - [`geodesic`]: exact Dijkstra distances on a mesh's edge graph (Euclidean edge
 //!   lengths), one source at a time into caller memory, or a whole distance matrix;
 //! - [`vts`]: the `.vts` ground-truth files (one 1-based vertex index per template point);
@@ -14,11 +15,13 @@
 //! `T12` is a slice with one target vertex (0-based) per source vertex; template point `k`
 //! matches `vts1[k]` on shape 1 with `vts2[k]` on shape 2 (all 0-based once parsed).
 
+pub mod extract;
 pub mod geodesic;
 pub mod geodesic_error;
 pub mod kd_tree;
 pub mod vts;
 
+pub use extract::{map_from_fmap, nearest_rows, zoomout};
 pub use geodesic::{geodesic_distances, geodesic_matrix, DijkstraWork, EdgeGraph};
 pub use geodesic_error::{
     geodesic_errors, mirror_fraction, DijkstraOracle, DistanceMatrix, DistanceOracle, FnOracle,

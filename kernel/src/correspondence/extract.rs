@@ -1,0 +1,187 @@
+//! From functional maps to vertex maps (digest §4e), and ZoomOut refinement
+//! (Melzi et al., SIGGRAPH Asia 2019).
+//!
+//! With `C` (`k × k`) taking coefficients on shape 1 to shape 2 (`Φ₂ C ≈ Π₂₁ Φ₁`), DUO-FM
+//! sends each source vertex `x` to the target vertex whose row of `Φ₂[:, :k] C` is nearest
+//! to `Φ₁[x, :k]` ([`map_from_fmap`], exact k-d tree).
+//!
+//! ZoomOut ([`zoomout`]) alternates, for `k = k_init, k_init + step, …, k_final`:
+//! `C₂₁ = Φ₁[:, :k]ᵀ M₁ Φ₂[T₁₂, :k]` (the pull-back of the target basis through the current
+//! map, projected on the source basis), then `T₁₂(x) = argmin_j ‖Φ₂[j, :k] − Φ₁[x, :k] C₂₁‖`.
+//! Its nearest neighbours are found by blocked `f32` products
+//! (`‖q − p‖² = ‖p‖² − 2 q·p + ‖q‖²`), which in 30–100 dimensions beat a tree.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::correspondence::kd_tree::KdTree;
+use crate::dense::{gemm, gemm_req, MatMut, MatRef};
+use crate::error::{Error, Result};
+
+/// Copies the first `k` columns of an `n × ld` row-major basis.
+fn leading(phi: &[f64], n: usize, ld: usize, k: usize) -> Result<Vec<f64>> {
+    if k > ld || phi.len() < n * ld {
+        return Err(Error::ShapeMismatch {
+            what: "basis size (k ≤ eigenvectors available)",
+            expected: k,
+            got: ld,
+        });
+    }
+    let mut out = vec![0.0; n * k];
+    for i in 0..n {
+        out[i * k..(i + 1) * k].copy_from_slice(&phi[i * ld..i * ld + k]);
+    }
+    Ok(out)
+}
+
+/// `T₁₂` from `C` (`k × k`, row-major): `phi1` is `n1 × ld1`, `phi2` is `n2 × ld2`.
+pub fn map_from_fmap(
+    phi1: &[f64],
+    n1: usize,
+    ld1: usize,
+    phi2: &[f64],
+    n2: usize,
+    ld2: usize,
+    c: &[f64],
+    k: usize,
+) -> Result<Vec<usize>> {
+    if c.len() != k * k {
+        return Err(Error::ShapeMismatch {
+            what: "functional map (k × k)",
+            expected: k * k,
+            got: c.len(),
+        });
+    }
+    let q = leading(phi1, n1, ld1, k)?;
+    let p2 = leading(phi2, n2, ld2, k)?;
+    let mut emb = vec![0.0; n2 * k];
+    let mut work = vec![0.0; gemm_req()];
+    gemm(
+        1.0,
+        MatRef::row_major(&p2, n2, k)?,
+        MatRef::row_major(c, k, k)?,
+        0.0,
+        MatMut::row_major(&mut emb, n2, k)?,
+        &mut work,
+    )?;
+    let tree = KdTree::new(&emb, k)?;
+    let mut t12 = vec![0usize; n1];
+    tree.nearest_all(&q, &mut t12)?;
+    Ok(t12)
+}
+
+/// For each row of `queries` (`nq × d`), the index of the nearest row of `points`
+/// (`np × d`), by blocked `f32` products. Ties go to the lowest index.
+pub fn nearest_rows(queries: &[f32], points: &[f32], d: usize) -> Result<Vec<usize>> {
+    if d == 0 || queries.len() % d != 0 || points.len() % d != 0 || points.is_empty() {
+        return Err(Error::InvalidParameter {
+            what: "nearest_rows: bad dimensions or no points",
+        });
+    }
+    let (nq, np) = (queries.len() / d, points.len() / d);
+    let pn: Vec<f32> = points
+        .chunks_exact(d)
+        .map(|p| p.iter().map(|v| v * v).sum())
+        .collect();
+    const BLOCK: usize = 256;
+    let mut dots = vec![0.0f32; BLOCK * np];
+    let mut work = vec![0.0f32; gemm_req()];
+    let mut out = vec![0usize; nq];
+    let pm = MatRef::row_major(points, np, d)?.t();
+    let mut q0 = 0;
+    while q0 < nq {
+        let b = BLOCK.min(nq - q0);
+        gemm(
+            1.0,
+            MatRef::row_major(&queries[q0 * d..(q0 + b) * d], b, d)?,
+            pm,
+            0.0,
+            MatMut::row_major(&mut dots[..b * np], b, np)?,
+            &mut work,
+        )?;
+        for i in 0..b {
+            let row = &dots[i * np..(i + 1) * np];
+            let (mut best, mut arg) = (f32::INFINITY, 0);
+            for (j, (&dp, &n2)) in row.iter().zip(&pn).enumerate() {
+                let v = n2 - 2.0 * dp;
+                if v < best {
+                    best = v;
+                    arg = j;
+                }
+            }
+            out[q0 + i] = arg;
+        }
+        q0 += b;
+    }
+    Ok(out)
+}
+
+/// ZoomOut refinement of `t12` in place, from `k_init` to `k_final` eigenvectors in steps of
+/// `step`. `phi1` (`n1 × ld1`) and `phi2` (`n2 × ld2`) are M-orthonormal bases, `mass1` the
+/// source's lumped mass.
+#[allow(clippy::too_many_arguments)]
+pub fn zoomout(
+    phi1: &[f64],
+    n1: usize,
+    ld1: usize,
+    mass1: &[f64],
+    phi2: &[f64],
+    n2: usize,
+    ld2: usize,
+    t12: &mut [usize],
+    k_init: usize,
+    k_final: usize,
+    step: usize,
+) -> Result<()> {
+    if step == 0 || k_init == 0 || k_init > k_final || k_final > ld1.min(ld2) {
+        return Err(Error::InvalidParameter {
+            what: "ZoomOut sizes (0 < k_init ≤ k_final ≤ eigenvectors, step > 0)",
+        });
+    }
+    if t12.len() != n1 || mass1.len() != n1 || t12.iter().any(|&t| t >= n2) {
+        return Err(Error::ShapeMismatch {
+            what: "ZoomOut map or mass",
+            expected: n1,
+            got: t12.len(),
+        });
+    }
+    let mut k = k_init;
+    loop {
+        // C21 = Φ1ᵀ M1 Φ2[T12]  (k × k).
+        let mut c21 = vec![0.0f64; k * k];
+        for x in 0..n1 {
+            let r1 = &phi1[x * ld1..x * ld1 + k];
+            let r2 = &phi2[t12[x] * ld2..t12[x] * ld2 + k];
+            for a in 0..k {
+                let w = mass1[x] * r1[a];
+                for (o, &v) in c21[a * k..(a + 1) * k].iter_mut().zip(r2) {
+                    *o += w * v;
+                }
+            }
+        }
+        // Queries Φ1[x, :k] C21, points Φ2[:, :k].
+        let mut q = vec![0.0f32; n1 * k];
+        for x in 0..n1 {
+            for b in 0..k {
+                let mut s = 0.0;
+                for a in 0..k {
+                    s += phi1[x * ld1 + a] * c21[a * k + b];
+                }
+                q[x * k + b] = s as f32;
+            }
+        }
+        let mut pts = vec![0.0f32; n2 * k];
+        for j in 0..n2 {
+            for b in 0..k {
+                pts[j * k + b] = phi2[j * ld2 + b] as f32;
+            }
+        }
+        let t = nearest_rows(&q, &pts, k)?;
+        t12.copy_from_slice(&t);
+        if k == k_final {
+            break;
+        }
+        k = (k + step).min(k_final);
+    }
+    Ok(())
+}

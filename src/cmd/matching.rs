@@ -1,0 +1,122 @@
+//! `duofm match A B [--model M] --out MAP.txt [--color-out B_colored.ply] [--zoomout]`.
+//!
+//! Writes one 0-based vertex index of B's file per vertex of A's file, in A's file order,
+//! whatever the clean-up changed inside (a vertex the clean-up dropped takes the match of
+//! the nearest kept vertex). Boundaries, non-manifold edges and duplicate triangles are
+//! fine: matching needs only the Laplacian basis, not the complex one.
+
+use crate::load::{load, Loaded};
+use crate::pipeline::{load_model, prepare, vertex_map, Prepared};
+use duofm_kernel::io::write_ply;
+use duofm_kernel::precompute::precompute;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// For each vertex of the input file, its cleaned index (dropped vertices take their
+/// nearest kept vertex, by the file's coordinates).
+pub fn file_to_clean(l: &Loaded) -> Vec<usize> {
+    let nin = l.read.mesh.n_vertices();
+    let inv = l.report.inverse_map(nin);
+    let verts = l.read.mesh.vertices();
+    let kept: Vec<usize> = (0..nin).filter(|&v| inv[v].is_some()).collect();
+    (0..nin)
+        .map(|v| match inv[v] {
+            Some(c) => c as usize,
+            None => {
+                let p = verts[v];
+                let best = kept
+                    .iter()
+                    .min_by(|&&a, &&b| {
+                        let d = |q: [f64; 3]| (0..3).map(|i| (q[i] - p[i]).powi(2)).sum::<f64>();
+                        d(verts[a]).total_cmp(&d(verts[b]))
+                    })
+                    .copied()
+                    .unwrap_or(0);
+                inv[best].map(|c| c as usize).unwrap_or(0)
+            }
+        })
+        .collect()
+}
+
+fn prepared(
+    path: &Path,
+    net: &duofm_kernel::nn::DiffusionNet<f32>,
+) -> Result<(Loaded, Prepared, f64), String> {
+    let t = Instant::now();
+    let l = load(path, true)?;
+    let d = precompute(&l.mesh, 128, 0).map_err(|e| format!("{}: {e}", path.display()))?;
+    let p = prepare(net, d, &path.display().to_string())?;
+    Ok((l, p, t.elapsed().as_secs_f64()))
+}
+
+/// A smooth colour of a mesh's coordinates (each axis of the bounding box to one channel).
+pub fn coordinate_colors(v: &[[f64; 3]]) -> Vec<[u8; 3]> {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in v {
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    v.iter()
+        .map(|p| {
+            let mut c = [0u8; 3];
+            for i in 0..3 {
+                let t = if hi[i] > lo[i] {
+                    (p[i] - lo[i]) / (hi[i] - lo[i])
+                } else {
+                    0.5
+                };
+                c[i] = (30.0 + 210.0 * t).round() as u8;
+            }
+            c
+        })
+        .collect()
+}
+
+/// Runs `duofm match`.
+pub fn match_meshes(
+    a: &Path,
+    b: &Path,
+    model: Option<&Path>,
+    out: &Path,
+    color_out: Option<&Path>,
+    refine: bool,
+) -> Result<(), String> {
+    let t0 = Instant::now();
+    let net = load_model(model)?;
+    let (la, pa, ta) = prepared(a, &net)?;
+    let (lb, pb, tb) = prepared(b, &net)?;
+    let t = Instant::now();
+    let d = net.config.c_out;
+    let t12 = vertex_map(&pa, &pb, d, refine)?;
+    let tmap = t.elapsed().as_secs_f64();
+    let fa = file_to_clean(&la);
+    let mut text = String::with_capacity(fa.len() * 6);
+    for &c in &fa {
+        let _ = writeln!(text, "{}", lb.report.vertex_map[t12[c]]);
+    }
+    std::fs::write(out, text).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    if let Some(co) = color_out {
+        // B's vertices take the colour of the A vertex matched to them (the map B → A).
+        let t21 = vertex_map(&pb, &pa, d, refine)?;
+        let ca = coordinate_colors(la.mesh.vertices());
+        let fb = file_to_clean(&lb);
+        let colors: Vec<[u8; 3]> = fb.iter().map(|&c| ca[t21[c]]).collect();
+        let bytes = write_ply(&lb.read.mesh, Some(&colors)).map_err(|e| e.to_string())?;
+        std::fs::write(co, bytes).map_err(|e| format!("cannot write {}: {e}", co.display()))?;
+    }
+    eprintln!(
+        "duofm: matched {} ({} vertices) -> {} ({} vertices){}: {} (total {:.2} s: source {ta:.2} s, target {tb:.2} s, map {tmap:.2} s)",
+        a.display(),
+        la.read.mesh.n_vertices(),
+        b.display(),
+        lb.read.mesh.n_vertices(),
+        if refine { " with ZoomOut" } else { "" },
+        out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
