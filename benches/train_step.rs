@@ -80,6 +80,42 @@ fn main() {
         t_fb * 1e3,
         3.0 * fl(a.n()) / t_fb / 1e9
     );
+    // Both shapes forward + backward (training mode), no map layers, on two threads.
+    let mut tb = Tape::new();
+    let mut outb = vec![0.0f32; b.n() * 128];
+    let mut gb = vec![0.0f32; net.layout.total];
+    let doutb = vec![1e-3f32; b.n() * 128];
+    let t_both = best(reps, || {
+        std::thread::scope(|sc| {
+            let h = sc.spawn(|| {
+                net.forward(
+                    &b.input,
+                    &b.wks,
+                    Mode::Train { seed: 2 },
+                    &mut tb,
+                    &mut outb,
+                )
+                .unwrap();
+                net.backward(&b.input, &b.wks, &mut tb, &doutb, &mut gb, None)
+                    .unwrap();
+            });
+            net.forward(
+                &a.input,
+                &a.wks,
+                Mode::Train { seed: 1 },
+                &mut tape,
+                &mut out,
+            )
+            .unwrap();
+            net.backward(&a.input, &a.wks, &mut tape, &dout, &mut grads, None)
+                .unwrap();
+            h.join().unwrap();
+        })
+    });
+    println!(
+        "forward+backward (A and B, 2 threads, no map layers) {:8.1} ms",
+        t_both * 1e3
+    );
     for (name, par) in [("1 thread", false), ("2 threads", true)] {
         let mut tr = Trainer::new(net.clone(), fm);
         tr.parallel = par;

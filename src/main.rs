@@ -64,6 +64,23 @@ enum Command {
         #[arg(long)]
         no_normalize: bool,
     },
+    /// Compute the WKS input and the network's output features of a precomputed shape.
+    Features {
+        /// A shape's precomputation (`duofm spectrum` output).
+        shape: PathBuf,
+        /// Model weights (.safetensors); default: a fresh initialisation from --seed.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Output .npz with `wks` and `features`.
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed of the fresh initialisation (without --model).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Write the network that was used (e.g. the fresh initialisation) here.
+        #[arg(long)]
+        save_init: Option<PathBuf>,
+    },
     /// Train DUO-FM without supervision on all ordered pairs of a folder of meshes.
     Train {
         /// Folder of training meshes (.off, .obj, .ply, .stl).
@@ -176,6 +193,13 @@ fn main() -> ExitCode {
             no_normalize,
         } => cmd::operators(&mesh, &out, !no_normalize, k, kq),
         Command::DemoMesh { out, level } => cmd::demo_mesh(&out, level),
+        Command::Features {
+            shape,
+            model,
+            out,
+            seed,
+            save_init,
+        } => cmd::features(&shape, model.as_deref(), &out, seed, save_init.as_deref()),
         Command::Match {
             a,
             b,

@@ -2,6 +2,7 @@
 
 mod demo_mesh;
 mod eval;
+mod features;
 mod info;
 mod matching;
 mod operators;
@@ -9,6 +10,7 @@ pub mod train;
 
 pub use demo_mesh::demo_mesh;
 pub use eval::{eval, EvalArgs};
+pub use features::features;
 pub use info::info;
 pub use matching::match_meshes;
 pub use operators::{operators, precompute_npz};

@@ -1,0 +1,130 @@
+#!/usr/bin/env python3
+"""Side-by-side timing of DiffusionNet and of one DUO-FM training step: duofm against PyTorch
+(CPU) doing the same computation, in one run on the same machine.
+
+PyTorch runs the reference network of scripts/reference/make_nn_fixtures.py (digest §2,
+the official architecture and state_dict names) in float32 with the same operators, and the
+same map layers and loss (digest §4, float64 as ours), with torch.set_num_threads(2).
+duofm runs `cargo bench --bench train_step` on the same two .npz files.
+
+Rows (milliseconds, best of REPS):
+  * eval forward of shape A;
+  * forward + backward of A and B in training mode (dropout), no map layers — the step of
+    the DiffusionNet issue;
+  * a full training step: both networks, C and Q layers, loss, backward, Adam.
+
+Usage:  python3 scripts/bench/train_step_vs_torch.py [A.off B.off] [--reps N]
+        (default: FAUST_r tr_reg_000 and tr_reg_001 from ../shared/data; build first with
+        `cargo build --release`)
+Needs:  numpy scipy torch
+"""
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import torch
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+DUOFM = os.path.join(ROOT, "target", "release", "duofm")
+
+spec = importlib.util.spec_from_file_location(
+    "ref", os.path.join(ROOT, "scripts", "reference", "make_nn_fixtures.py"))
+ref = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(ref)
+
+
+def best(f, reps):
+    f()
+    t = float("inf")
+    for _ in range(reps):
+        s = time.perf_counter()
+        f()
+        t = min(t, time.perf_counter() - s)
+    return t * 1e3
+
+
+def main():
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    reps = 5
+    if "--reps" in sys.argv:
+        reps = int(sys.argv[sys.argv.index("--reps") + 1])
+        args = [a for a in args if a != str(reps)]
+    data = os.environ.get("DUOFM_DATA", os.path.join(ROOT, "..", "shared", "data"))
+    meshes = args[:2] if len(args) >= 2 else [
+        os.path.join(data, "FAUST_r", "shapes_train", "tr_reg_000.off"),
+        os.path.join(data, "FAUST_r", "shapes_train", "tr_reg_001.off")]
+    torch.set_num_threads(2)
+    tmp = tempfile.mkdtemp()
+    npz = []
+    for i, m in enumerate(meshes):
+        p = os.path.join(tmp, "s%d.npz" % i)
+        subprocess.run([DUOFM, "spectrum", m, "--out", p], check=True,
+                       stderr=subprocess.DEVNULL)
+        npz.append(p)
+    sa, sb = ref.load_shape(npz[0]), ref.load_shape(npz[1])
+    oa, ob = ref.Ops(sa, torch.float32), ref.Ops(sb, torch.float32)
+    xa = torch.tensor(ref.wks(sa["evals"], sa["evecs"])[0], dtype=torch.float32)
+    xb = torch.tensor(ref.wks(sb["evals"], sb["evecs"])[0], dtype=torch.float32)
+    torch.manual_seed(0)
+    net = ref.DiffusionNet()
+    fd = ref.FmapData(sa, sb)
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3, betas=(0.9, 0.99))
+    ra = torch.full((xa.shape[0], 128), 1e-3)
+    rb = torch.full((xb.shape[0], 128), 1e-3)
+
+    def eval_fwd():
+        net.eval()
+        with torch.no_grad():
+            net(xa, oa)
+
+    def fb_both():
+        net.train()
+        net.zero_grad()
+        loss = (net(xa, oa) * ra).sum() + (net(xb, ob) * rb).sum()
+        loss.backward()
+
+    def step():
+        net.train()
+        opt.zero_grad()
+        out = ref.fmap_layers(net(xa, oa), net(xb, ob), fd)
+        out["loss"].backward()
+        opt.step()
+
+    t_eval = best(eval_fwd, reps)
+    t_fb = best(fb_both, reps)
+    t_step = best(step, reps)
+
+    bench = subprocess.run(
+        ["cargo", "bench", "--quiet", "--bench", "train_step", "--", npz[0], npz[1], str(reps)],
+        cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    print(bench)
+
+    def grab(label):
+        m = re.search(re.escape(label) + r"\s+([0-9.]+) ms", bench)
+        return float(m.group(1))
+
+    ours = {
+        "eval forward (A)": grab("eval forward (A)"),
+        "fwd+bwd A and B, no map layers": grab("forward+backward (A and B, 2 threads, no map layers)"),
+        "full training step": grab("training step, 2 threads"),
+    }
+    theirs = {
+        "eval forward (A)": t_eval,
+        "fwd+bwd A and B, no map layers": t_fb,
+        "full training step": t_step,
+    }
+    print("torch %s, %d threads; shapes %d and %d vertices" % (
+        torch.__version__, torch.get_num_threads(), xa.shape[0], xb.shape[0]))
+    print("| | duofm (ms) | PyTorch CPU (ms) | speed-up |")
+    print("|---|---|---|---|")
+    for k in ours:
+        print("| %s | %.1f | %.1f | %.2f× |" % (k, ours[k], theirs[k], theirs[k] / ours[k]))
+
+
+if __name__ == "__main__":
+    main()

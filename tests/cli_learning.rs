@@ -1,0 +1,197 @@
+//! The learning side of the command line: `features` (fresh initialisation saved and
+//! reloaded gives identical output), `train` (reproducible from the seed, and a resumed run
+//! is bit-identical to an uninterrupted one), `match` (the map contract) and `eval`.
+
+mod common;
+
+use duofm_kernel::io::npz::read_npz;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn duofm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_duofm"))
+        .args(args)
+        .output()
+        .expect("run duofm")
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("duofm-learn-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Two small closed meshes (162 and 642 vertices).
+fn shapes(d: &Path) -> PathBuf {
+    let sd = d.join("shapes");
+    std::fs::create_dir_all(&sd).unwrap();
+    for (lv, name) in [("2", "a.off"), ("3", "b.off")] {
+        ok(&duofm(&[
+            "demo-mesh",
+            "--level",
+            lv,
+            "--out",
+            s(&sd.join(name)),
+        ]));
+    }
+    sd
+}
+
+#[test]
+fn features_from_a_saved_initialisation_are_identical() {
+    let d = dir("features");
+    let m = d.join("a.off");
+    ok(&duofm(&["demo-mesh", "--level", "3", "--out", s(&m)]));
+    let npz = d.join("a.npz");
+    ok(&duofm(&["spectrum", s(&m), "--out", s(&npz)]));
+    let (f1, f2, init) = (
+        d.join("f1.npz"),
+        d.join("f2.npz"),
+        d.join("init.safetensors"),
+    );
+    ok(&duofm(&[
+        "features",
+        s(&npz),
+        "--out",
+        s(&f1),
+        "--seed",
+        "3",
+        "--save-init",
+        s(&init),
+    ]));
+    ok(&duofm(&[
+        "features",
+        s(&npz),
+        "--model",
+        s(&init),
+        "--out",
+        s(&f2),
+    ]));
+    let a = std::fs::read(&f1).unwrap();
+    assert_eq!(a, std::fs::read(&f2).unwrap());
+    let arrays: std::collections::HashMap<_, _> = read_npz(&a).unwrap().into_iter().collect();
+    assert_eq!(arrays["wks"].shape, vec![642, 128]);
+    assert_eq!(arrays["features"].shape, vec![642, 128]);
+    // A missing or broken model is a one-line error with status 2.
+    let o = duofm(&["features", s(&npz), "--model", s(&m), "--out", s(&f2)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).starts_with("duofm: error:"));
+}
+
+#[test]
+fn training_is_reproducible_and_resume_is_exact() {
+    let d = dir("train");
+    let sd = shapes(&d);
+    let cache = d.join("cache");
+    let full = d.join("full.safetensors");
+    let part = d.join("part.safetensors");
+    let common = [
+        "--shapes",
+        s(&sd),
+        "--cache",
+        s(&cache),
+        "--seed",
+        "7",
+        "--checkpoint-every",
+        "2",
+    ];
+    let run = |out: &Path, steps: &str, resume: bool| {
+        let mut a: Vec<&str> = vec!["train"];
+        a.extend_from_slice(&common);
+        a.extend_from_slice(&["--out", s(out), "--steps", steps]);
+        if resume {
+            a.push("--resume");
+        }
+        ok(&duofm(&a));
+    };
+    run(&full, "5", false);
+    run(&part, "2", false);
+    run(&part, "5", true);
+    assert_eq!(std::fs::read(&full).unwrap(), std::fs::read(&part).unwrap());
+    let log = std::fs::read_to_string(d.join("full.safetensors.log")).unwrap();
+    assert_eq!(log.lines().count(), 6, "header + 5 steps:\n{log}");
+    let log2 = std::fs::read_to_string(d.join("part.safetensors.log")).unwrap();
+    assert_eq!(
+        log.lines()
+            .skip(1)
+            .map(|l| l.rsplit_once('\t').unwrap().0.to_string())
+            .collect::<Vec<_>>(),
+        log2.lines()
+            .skip(1)
+            .map(|l| l.rsplit_once('\t').unwrap().0.to_string())
+            .collect::<Vec<_>>(),
+        "losses of the resumed run differ"
+    );
+    // The loss went down over the five steps? Not asserted (too few); but it is finite.
+    for l in log.lines().skip(1) {
+        let loss: f64 = l.split('\t').nth(4).unwrap().parse().unwrap();
+        assert!(loss.is_finite() && loss > 0.0);
+    }
+
+    // match: one target index per source vertex, in range; --color-out writes a PLY.
+    let map = d.join("map.txt");
+    let col = d.join("b_colored.ply");
+    ok(&duofm(&[
+        "match",
+        s(&sd.join("b.off")),
+        s(&sd.join("a.off")),
+        "--model",
+        s(&full),
+        "--out",
+        s(&map),
+        "--color-out",
+        s(&col),
+    ]));
+    let idx: Vec<usize> = std::fs::read_to_string(&map)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    assert_eq!(idx.len(), 642);
+    assert!(idx.iter().all(|&i| i < 162));
+    assert!(std::fs::read(&col).unwrap().starts_with(b"ply"));
+}
+
+#[test]
+fn eval_scores_faust_pairs() {
+    let Some(data) = common::data_dir() else {
+        return;
+    };
+    let d = dir("eval");
+    let sd = d.join("shapes");
+    std::fs::create_dir_all(&sd).unwrap();
+    for n in ["tr_reg_080", "tr_reg_081"] {
+        std::fs::copy(
+            data.join(format!("FAUST_r/shapes_test/{n}.off")),
+            sd.join(format!("{n}.off")),
+        )
+        .unwrap();
+    }
+    let o = duofm(&[
+        "eval",
+        "--shapes",
+        s(&sd),
+        "--corres",
+        s(&data.join("FAUST_r/corres")),
+        "--json",
+        "--cache",
+        s(&d.join("cache")),
+    ]);
+    ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["n_pairs"], 2);
+    let e = v["mean_error_x100"].as_f64().unwrap();
+    let m = v["mean_mirror_fraction"].as_f64().unwrap();
+    println!("shipped model on 080↔081: error ×100 {e:.3}, mirror fraction {m:.4}");
+    assert!(e.is_finite() && e > 0.0 && e < 50.0);
+    assert!((0.0..=1.0).contains(&m));
+}
