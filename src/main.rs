@@ -119,6 +119,9 @@ enum Command {
         /// Start from these weights instead of a fresh initialisation.
         #[arg(long)]
         init: Option<PathBuf>,
+        /// Also keep a copy of the model every this many steps (MODEL.stepN.safetensors).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        snapshot_every: Option<u64>,
     },
     /// Match mesh A to mesh B: one target vertex index per source vertex.
     Match {
@@ -245,6 +248,7 @@ fn main() -> ExitCode {
             w_c,
             w_q,
             init,
+            snapshot_every,
         } => cmd::train(cmd::TrainArgs {
             shapes,
             out,
@@ -258,6 +262,7 @@ fn main() -> ExitCode {
             w_c,
             w_q,
             init,
+            snapshot_every: snapshot_every.map(|v| v as usize),
         }),
     };
     match result {

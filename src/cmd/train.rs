@@ -32,6 +32,7 @@ pub struct TrainArgs {
     pub w_c: f64,
     pub w_q: f64,
     pub init: Option<PathBuf>,
+    pub snapshot_every: Option<usize>,
 }
 
 /// Mesh files of a folder, sorted by name.
@@ -354,6 +355,22 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
         if step % args.checkpoint_every == 0 || step == total {
             save_checkpoint(&tr, step, &args, shapes.len())?;
             log.flush().map_err(|e| e.to_string())?;
+        }
+        if let Some(every) = args.snapshot_every {
+            if step % every == 0 {
+                let p = side_path(&args.out, &format!(".step{step}.safetensors"));
+                let seed_s = args.seed.to_string();
+                let step_s = step.to_string();
+                let b = tr
+                    .net
+                    .to_safetensors(&[
+                        ("format", "pt"),
+                        ("duofm_step", step_s.as_str()),
+                        ("duofm_seed", seed_s.as_str()),
+                    ])
+                    .map_err(|e| e.to_string())?;
+                std::fs::write(&p, b).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+            }
         }
     }
     eprintln!(
