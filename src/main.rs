@@ -166,6 +166,22 @@ enum Command {
         #[arg(long)]
         cache: Option<PathBuf>,
     },
+    /// The main job on the bundled default pair: write it, match it with the shipped model,
+    /// colour the target, and score the map against the known ground truth.
+    Demo {
+        /// Folder for demo_a.off, demo_b.off, map.txt and demo_b_colored.ply.
+        #[arg(long, default_value = "duofm-demo")]
+        out_dir: PathBuf,
+        /// Icosphere subdivision level of the pair (vertices = 10·4^level + 2).
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(3..=6))]
+        level: u32,
+        /// Model weights; default: the shipped model.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Refine the map with ZoomOut.
+        #[arg(long)]
+        zoomout: bool,
+    },
     /// Write the project's generated demo mesh (an asymmetric bumpy ellipsoid).
     DemoMesh {
         /// Output file; the extension picks the format (.off, .obj or .ply).
@@ -196,6 +212,12 @@ fn main() -> ExitCode {
             no_normalize,
         } => cmd::operators(&mesh, &out, !no_normalize, k, kq),
         Command::DemoMesh { out, level } => cmd::demo_mesh(&out, level),
+        Command::Demo {
+            out_dir,
+            level,
+            model,
+            zoomout,
+        } => cmd::demo(&out_dir, level, model.as_deref(), zoomout),
         Command::Features {
             shape,
             model,

@@ -1,5 +1,6 @@
 //! The subcommands, one file each.
 
+mod demo;
 mod demo_mesh;
 mod eval;
 mod features;
@@ -8,6 +9,7 @@ mod matching;
 mod operators;
 pub mod train;
 
+pub use demo::demo;
 pub use demo_mesh::demo_mesh;
 pub use eval::{eval, EvalArgs};
 pub use features::features;

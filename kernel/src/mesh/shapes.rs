@@ -5,6 +5,8 @@
 //! - [`demo_blob`]: an icosphere squashed to an ellipsoid (axes 1, 0.6, 0.4) and bent by
 //!   smooth bumps placed so that the shape has no mirror symmetry, the project's bundled
 //!   default mesh;
+//! - [`demo_pair`]: the blob and a bent, twisted copy (same connectivity): the bundled
+//!   default pair, whose ground-truth map is the identity;
 //! - [`grid`]: a flat `nx × ny` grid of the unit square, split into triangles.
 
 use super::TriMesh;
@@ -99,6 +101,32 @@ pub fn demo_blob(level: u32) -> TriMesh {
         *p = [p[0] * r, 0.6 * p[1] * r, 0.4 * p[2] * r];
     }
     TriMesh::new(v, f).expect("demo blob is valid by construction")
+}
+
+/// Curvature of the default pair's bend (1 / radius, in the blob's units; long axis ≈ ±1.3).
+pub const DEMO_BEND: f64 = 0.6;
+/// Twist of the default pair about its long axis, radians per unit length.
+pub const DEMO_TWIST: f64 = 0.5;
+
+/// The smooth non-rigid deformation that makes the second shape of the default pair:
+/// a twist about the `x` axis, then a bend of the `x` axis into an arc in the `x`–`y`
+/// plane (libm throughout, so the bits are the same natively and in WebAssembly).
+pub fn demo_deform(p: [f64; 3]) -> [f64; 3] {
+    let [x, y, z] = p;
+    let (s, c) = (libm::sin(DEMO_TWIST * x), libm::cos(DEMO_TWIST * x));
+    let (y, z) = (c * y - s * z, s * y + c * z);
+    let r = 1.0 / DEMO_BEND;
+    let (s, c) = (libm::sin(DEMO_BEND * x), libm::cos(DEMO_BEND * x));
+    [(r - y) * s, r - (r - y) * c, z]
+}
+
+/// The bundled default pair: the demo blob and its [`demo_deform`]ation. Both share
+/// connectivity and vertex order, so the ground-truth map is the identity.
+pub fn demo_pair(level: u32) -> (TriMesh, TriMesh) {
+    let a = demo_blob(level);
+    let v: Vec<[f64; 3]> = a.vertices().iter().map(|&p| demo_deform(p)).collect();
+    let b = TriMesh::new(v, a.faces().to_vec()).expect("same faces, finite vertices");
+    (a, b)
 }
 
 /// A flat triangulated grid of `[0,1]²` with `nx × ny` cells (`(nx+1)(ny+1)` vertices),
