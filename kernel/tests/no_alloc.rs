@@ -96,3 +96,44 @@ fn lanczos_iteration_does_not_allocate() {
     let lc = connection_laplacian(&mesh, &polar_coordinates(&mesh, None));
     run::<Complex64>(&lc, &mass_voronoi(&mesh), 20, 1, true);
 }
+
+/// After a warm-up call has sized the tape, DiffusionNet's forward and backward passes
+/// (training mode, with dropout) allocate nothing, and neither does an Adam step.
+#[test]
+fn diffusionnet_forward_backward_and_adam_do_not_allocate_after_warm_up() {
+    use duofm_kernel::nn::{Adam, DiffusionNet, Mode, NetConfig, ShapeInput, Tape};
+    use duofm_kernel::precompute::precompute;
+    let m = demo_blob(3);
+    let d = precompute(&m, 32, 0).unwrap();
+    let s = ShapeInput::<f32>::from_f64(&d.evecs, &d.evals, &d.mass, &d.grad_x, &d.grad_y).unwrap();
+    let cfg = NetConfig {
+        c_in: 16,
+        c_out: 8,
+        width: 16,
+        n_blocks: 2,
+        mlp_hidden: vec![16, 16],
+        dropout: 0.5,
+    };
+    let mut net = DiffusionNet::<f32>::new(cfg, 1).unwrap();
+    let n = s.n;
+    let x: Vec<f32> = (0..n * 16).map(|i| ((i * 37) % 11) as f32 * 0.1).collect();
+    let dout = vec![0.01f32; n * 8];
+    let mut out = vec![0.0f32; n * 8];
+    let mut grads = vec![0.0f32; net.layout.total];
+    let mut tape = Tape::new();
+    let mut adam = Adam::new(net.layout.total);
+    for step in 0..3u64 {
+        if step == 1 {
+            COUNT.store(0, Ordering::SeqCst);
+            ARMED.store(true, Ordering::SeqCst);
+        }
+        net.forward(&s, &x, Mode::Train { seed: step }, &mut tape, &mut out)
+            .unwrap();
+        net.backward(&s, &x, &mut tape, &dout, &mut grads, None)
+            .unwrap();
+        adam.step(&mut net.params, &grads).unwrap();
+        net.clamp_times();
+    }
+    ARMED.store(false, Ordering::SeqCst);
+    assert_eq!(COUNT.load(Ordering::SeqCst), 0, "allocations after warm-up");
+}
