@@ -40,9 +40,15 @@ impl TrainShape {
         } else {
             Vec::new()
         };
+        let wks: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+        if !wks.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFiniteResult {
+                what: "WKS descriptors in f32 (eigenvector entries too large)",
+            });
+        }
         Ok(TrainShape {
             input: ShapeInput::from_f64(&s.evecs, &s.evals, &s.mass, &s.grad_x, &s.grad_y)?,
-            wks: w.iter().map(|&v| v as f32).collect(),
+            wks,
             pair: PairShape::new(&s.evecs, &s.evals, &s.mass, sg, &s.cevals, fmap)?,
         })
     }
@@ -239,5 +245,41 @@ impl Trainer {
     /// The network outputs of the last forward pass (`a`'s and `b`'s features).
     pub fn features(&self) -> (&[f32], &[f32]) {
         (&self.sides[0].out, &self.sides[1].out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sparse::Csr;
+
+    /// Found by the `shape_npz` fuzz target: WKS values finite in f64 but beyond f32's
+    /// range became infinite network inputs without an error.
+    #[test]
+    fn wks_beyond_f32_is_an_error() {
+        let id = Csr::from_parts(2, 2, vec![0, 1, 2], vec![0, 1], vec![1.0, 1.0]).unwrap();
+        let mut s = ShapeData {
+            vertices: vec![[0.0; 3], [1.0, 0.0, 0.0]],
+            faces: Vec::new(),
+            vertex_map: Vec::new(),
+            evals: vec![0.0625, 6.25, 6.875],
+            evecs: vec![1.25, 1.3125, 0.0, 1.375, 1.4375, 0.5],
+            mass: vec![0.5, 0.5],
+            grad_x: id.clone(),
+            grad_y: id,
+            cevals: Vec::new(),
+            cevecs: Vec::new(),
+            grad_c: None,
+            mass_voronoi: Vec::new(),
+        };
+        let fm = FmapParams {
+            k: 3,
+            kq: 0,
+            ..FmapParams::default()
+        };
+        assert!(TrainShape::new(&s, &fm).is_ok());
+        s.evecs[5] = 1e20; // fits f32, its square (in WKS) does not
+        let r = TrainShape::new(&s, &fm);
+        assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
     }
 }

@@ -35,6 +35,7 @@ fn leading(phi: &[f64], n: usize, ld: usize, k: usize) -> Result<Vec<f64>> {
 }
 
 /// `T₁₂` from `C` (`k × k`, row-major): `phi1` is `n1 × ld1`, `phi2` is `n2 × ld2`.
+#[allow(clippy::too_many_arguments)]
 pub fn map_from_fmap(
     phi1: &[f64],
     n1: usize,
@@ -73,7 +74,11 @@ pub fn map_from_fmap(
 /// For each row of `queries` (`nq × d`), the index of the nearest row of `points`
 /// (`np × d`), by blocked `f32` products. Ties go to the lowest index.
 pub fn nearest_rows(queries: &[f32], points: &[f32], d: usize) -> Result<Vec<usize>> {
-    if d == 0 || queries.len() % d != 0 || points.len() % d != 0 || points.is_empty() {
+    if d == 0
+        || !queries.len().is_multiple_of(d)
+        || !points.len().is_multiple_of(d)
+        || points.is_empty()
+    {
         return Err(Error::InvalidParameter {
             what: "nearest_rows: bad dimensions or no points",
         });

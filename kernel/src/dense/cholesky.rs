@@ -21,7 +21,7 @@ pub fn cholesky<T: Scalar<Real = f64>>(a: &mut [T], n: usize) -> Result<()> {
         for p in 0..j {
             d -= a[j * n + p].abs2();
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return Err(Error::NotPositiveDefinite { pivot: j });
         }
         let ljj = libm::sqrt(d);

@@ -66,7 +66,7 @@ pub fn wks(evals: &[f64], evecs: &[f64], n: usize, p: &WksParams) -> Result<Vec<
     let sigma = 7.0 * (e_max - e_min) / ne as f64;
     e_min += 2.0 * sigma;
     e_max -= 2.0 * sigma;
-    if !(sigma > 0.0) {
+    if sigma.is_nan() || sigma <= 0.0 {
         return Err(Error::Degenerate {
             what: "WKS: all eigenvalues are equal",
             index: 0,
@@ -114,5 +114,29 @@ pub fn wks(evals: &[f64], evecs: &[f64], n: usize, p: &WksParams) -> Result<Vec<
         MatMut::row_major(&mut out, n, ne)?,
         &mut work,
     )?;
+    // Finite eigenvectors above ~1e154 square to infinity.
+    if !out.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "WKS descriptors (eigenvector entries too large)",
+        });
+    }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by the `shape_npz` fuzz target: a finite eigenvector entry of 1e300 squared
+    /// to infinity and the descriptors came back infinite with `Ok`.
+    #[test]
+    fn huge_eigenvectors_are_an_error_not_infinity() {
+        let evals = [0.0625, 6.25, 6.875];
+        let mut evecs = [1.25, 1.3125, 0.0, 1.375, 1.4375, 0.5];
+        let p = WksParams::default();
+        assert!(wks(&evals, &evecs, 2, &p).unwrap().iter().all(|v| v.is_finite()));
+        evecs[5] = 1e300;
+        let r = wks(&evals, &evecs, 2, &p);
+        assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
+    }
 }

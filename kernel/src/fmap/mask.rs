@@ -17,7 +17,11 @@ pub fn resolvent_mask(evals1: &[f64], evals2: &[f64], gamma: f64) -> Result<Vec<
         .iter()
         .chain(evals2)
         .fold(0.0f64, |m, &v| if v > m { v } else { m });
-    if !(s > 0.0) || !s.is_finite() || !evals1.iter().chain(evals2).all(|v| v.is_finite()) {
+    if s.is_nan()
+        || s <= 0.0
+        || !s.is_finite()
+        || !evals1.iter().chain(evals2).all(|v| v.is_finite())
+    {
         return Err(Error::NonFiniteResult {
             what: "eigenvalues for the resolvent mask (all zero or not finite)",
         });

@@ -169,7 +169,7 @@ fn npy_fortran_order_is_reordered() {
     // np.asfortranarray(np.arange(6.).reshape(2, 3)) stores 0 3 1 4 2 5.
     let dict = "{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }";
     let mut h = dict.to_string();
-    while (10 + h.len() + 1) % 64 != 0 {
+    while !(10 + h.len() + 1).is_multiple_of(64) {
         h.push(' ');
     }
     h.push('\n');

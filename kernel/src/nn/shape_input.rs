@@ -76,16 +76,52 @@ impl<T: NnFloat> ShapeInput<T> {
         let conv = |v: &[f64]| v.iter().map(|&x| T::from_f64(x)).collect::<Vec<T>>();
         let gx = grad_x.map(T::from_f64);
         let gy = grad_y.map(T::from_f64);
+        // Finite f64 values beyond T's range (f32: 3.4e38) convert to infinity.
+        let (evecs, mass) = (conv(evecs), conv(mass));
+        if !(evecs.iter().chain(&mass).all(|v| v.is_finite())
+            && evals.iter().all(|&x| T::from_f64(x.max(0.0)).is_finite())
+            && gx.all_finite()
+            && gy.all_finite())
+        {
+            return Err(Error::NonFiniteResult {
+                what: "operators converted to the network's precision (values too large)",
+            });
+        }
         Ok(ShapeInput {
             n,
             k,
-            evecs: conv(evecs),
+            evecs,
             evals: evals.iter().map(|&x| T::from_f64(x.max(0.0))).collect(),
-            mass: conv(mass),
+            mass,
             grad_x_t: gx.adjoint(),
             grad_y_t: gy.adjoint(),
             grad_x: gx,
             grad_y: gy,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+
+    /// Found by the `shape_npz` fuzz target: finite `f64` operators beyond `f32`'s range
+    /// became infinite `f32` network inputs without an error.
+    #[test]
+    fn values_beyond_f32_are_an_error() {
+        let id = Csr::from_parts(2, 2, vec![0, 1, 2], vec![0, 1], vec![1.0, 1.0]).unwrap();
+        let (evecs, evals, mass) = ([1.0, 0.0, 0.0, 1.0], [0.0, 1.0], [0.5, 0.5]);
+        assert!(ShapeInput::<f32>::from_f64(&evecs, &evals, &mass, &id, &id).is_ok());
+        let big = [1e39, 0.0, 0.0, 1.0];
+        let r = ShapeInput::<f32>::from_f64(&big, &evals, &mass, &id, &id);
+        assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
+        let r = ShapeInput::<f32>::from_f64(&evecs, &[0.0, 1e40], &mass, &id, &id);
+        assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
+        let g = Csr::from_parts(2, 2, vec![0, 1, 2], vec![0, 1], vec![1e39, 1.0]).unwrap();
+        let r = ShapeInput::<f32>::from_f64(&evecs, &evals, &mass, &g, &id);
+        assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
+        // f64 keeps them.
+        assert!(ShapeInput::<f64>::from_f64(&big, &evals, &mass, &g, &id).is_ok());
     }
 }
