@@ -12,7 +12,16 @@ use crate::error::{Error, Result};
 
 /// The `k2 × k1` resolvent mask (row-major) for eigenvalues `evals1` (`k1`, source) and
 /// `evals2` (`k2`, target). Negative eigenvalues are clipped to 0.
+///
+/// Errors: [`Error::InvalidParameter`] unless `γ` is finite and `≥ 0` (a negative `γ`
+/// sends a zero eigenvalue to `μ = ∞`); [`Error::NonFiniteResult`] when the eigenvalues
+/// are all zero or one is not finite.
 pub fn resolvent_mask(evals1: &[f64], evals2: &[f64], gamma: f64) -> Result<Vec<f64>> {
+    if !gamma.is_finite() || gamma < 0.0 {
+        return Err(Error::InvalidParameter {
+            what: "resolvent mask exponent gamma must be finite and non-negative",
+        });
+    }
     let s = evals1
         .iter()
         .chain(evals2)
@@ -37,4 +46,27 @@ pub fn resolvent_mask(evals1: &[f64], evals2: &[f64], gamma: f64) -> Result<Vec<
         }
     }
     Ok(d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by the `fmap_solve` fuzz target: a negative `γ` made `μ = 0^γ = ∞` for a zero
+    /// eigenvalue and the mask came back with NaN entries.
+    #[test]
+    fn bad_gamma_is_an_error_not_nan() {
+        let (e1, e2) = ([2e10, 0.0, 4e9], [-4e11, 1.7e10, -2e10]);
+        for g in [-0.375, f64::NAN, f64::INFINITY] {
+            let r = resolvent_mask(&e1, &e2, g);
+            assert!(
+                matches!(r, Err(Error::InvalidParameter { .. })),
+                "{g}: {r:?}"
+            );
+        }
+        for g in [0.0, 0.5, 1e6] {
+            let d = resolvent_mask(&e1, &e2, g).unwrap();
+            assert!(d.iter().all(|v| v.is_finite() && *v >= 0.0), "{g}: {d:?}");
+        }
+    }
 }
