@@ -58,5 +58,28 @@ pub fn spectral_gradient(
             p[q * n + j] = col[q];
         }
     }
+    // A nearly rank-deficient Ψ (tiny pivots) or huge entries can overflow.
+    if !p.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "spectral gradient operator (the complex basis is nearly rank deficient or too large)",
+        });
+    }
     Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by the `shape_npz` fuzz target (through `TrainShape::new`): a small basis and
+    /// a large gradient overflowed `S` and it came back infinite with `Ok`.
+    #[test]
+    fn overflowing_operator_is_an_error() {
+        let c = |x: f64| Complex64::new(x, 0.0);
+        let g = Csr::from_parts(1, 1, vec![0, 1], vec![0], vec![c(1e300)]).unwrap();
+        let s = spectral_gradient(&[c(1.0)], 1, &g).unwrap();
+        assert_eq!(s, vec![c(1e300)]);
+        let r = spectral_gradient(&[c(1e-10)], 1, &g);
+        assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
+    }
 }
