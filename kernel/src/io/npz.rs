@@ -142,18 +142,23 @@ fn zerr(kind: ParseErrorKind, at: usize) -> Error {
     }
 }
 
+// Offsets come from the file (a ZIP64 record holds 64-bit ones): the end of each read is
+// computed with an overflow check.
 fn u16_at(b: &[u8], i: usize) -> Result<u16> {
-    b.get(i..i + 2)
+    i.checked_add(2)
+        .and_then(|e| b.get(i..e))
         .map(|s| u16::from_le_bytes([s[0], s[1]]))
         .ok_or(zerr(ParseErrorKind::UnexpectedEof, i))
 }
 fn u32_at(b: &[u8], i: usize) -> Result<u32> {
-    b.get(i..i + 4)
+    i.checked_add(4)
+        .and_then(|e| b.get(i..e))
         .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
         .ok_or(zerr(ParseErrorKind::UnexpectedEof, i))
 }
 fn u64_at(b: &[u8], i: usize) -> Result<u64> {
-    b.get(i..i + 8)
+    i.checked_add(8)
+        .and_then(|e| b.get(i..e))
         .map(|s| u64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]]))
         .ok_or(zerr(ParseErrorKind::UnexpectedEof, i))
 }
@@ -296,6 +301,43 @@ mod tests {
         b.extend_from_slice(&(h.len() as u16).to_le_bytes());
         b.extend_from_slice(h);
         assert!(NpyArray::from_bytes(&b).is_err());
+    }
+
+    /// Regression (found while reviewing for the fuzz work, reproduced with the `read_npz`
+    /// target): ZIP64 offsets near `u64::MAX` overflowed `offset + 4` (a panic in builds
+    /// with overflow checks).
+    #[test]
+    fn zip64_offsets_near_the_limit_are_errors() {
+        let eocd = |b: &mut Vec<u8>| {
+            b.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
+            b.extend_from_slice(&[0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+        };
+        let locator = |b: &mut Vec<u8>, z: u64| {
+            b.extend_from_slice(&0x0706_4b50u32.to_le_bytes());
+            b.extend_from_slice(&0u32.to_le_bytes());
+            b.extend_from_slice(&z.to_le_bytes());
+            b.extend_from_slice(&1u32.to_le_bytes());
+        };
+        // The locator points past the end of memory.
+        for z in [u64::MAX, u64::MAX - 1, u64::MAX - 3] {
+            let mut b = Vec::new();
+            locator(&mut b, z);
+            eocd(&mut b);
+            assert!(read_npz(&b).is_err());
+        }
+        // A ZIP64 end record whose central-directory offset is near the limit.
+        for cd in [u64::MAX, u64::MAX - 16] {
+            let mut b = 0x0606_4b50u32.to_le_bytes().to_vec();
+            b.extend_from_slice(&44u64.to_le_bytes());
+            b.extend_from_slice(&[45, 0, 45, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+            b.extend_from_slice(&1u64.to_le_bytes());
+            b.extend_from_slice(&1u64.to_le_bytes());
+            b.extend_from_slice(&0u64.to_le_bytes());
+            b.extend_from_slice(&cd.to_le_bytes());
+            locator(&mut b, 0);
+            eocd(&mut b);
+            assert!(read_npz(&b).is_err());
+        }
     }
 
     #[test]
