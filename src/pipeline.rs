@@ -40,6 +40,13 @@ pub struct Prepared {
 pub fn prepare(net: &DiffusionNet<f32>, data: ShapeData, what: &str) -> Result<Prepared, String> {
     let n = data.n();
     let e = |err: duofm_kernel::Error| format!("{what}: {err}");
+    let k = FmapParams::default().k;
+    if data.evals.len() < k {
+        return Err(format!(
+            "{what}: the mesh has {n} vertices ({} eigenpairs); matching needs at least {k} (the size of the functional map)",
+            data.evals.len()
+        ));
+    }
     let input = ShapeInput::<f32>::from_f64(
         &data.evecs,
         &data.evals,
