@@ -85,8 +85,15 @@ pub struct Layout {
     pub tensors: Vec<TensorInfo>,
 }
 
+const TOO_LARGE: Error = Error::InvalidParameter {
+    what: "network too large (its parameter count overflows)",
+};
+
 impl Layout {
     /// The layout of a configuration.
+    ///
+    /// Errors: [`Error::InvalidParameter`] for a zero width, a dropout outside `[0, 1)`, or
+    /// sizes whose parameter count overflows `usize`.
     pub fn new(cfg: &NetConfig) -> Result<Layout> {
         let c = cfg.width;
         if c == 0 || cfg.c_in == 0 || cfg.c_out == 0 || cfg.mlp_hidden.contains(&0) {
@@ -99,11 +106,21 @@ impl Layout {
                 what: "dropout probability must be in [0, 1)",
             });
         }
+        // Widths may come from an untrusted weights file: every size is overflow-checked.
+        let c3 = c.checked_mul(3).ok_or(TOO_LARGE)?;
         let mut tensors = Vec::new();
         let mut off = 0usize;
+        let mut overflow = false;
         let mut push = |name: String, shape: Vec<usize>, tensors: &mut Vec<TensorInfo>| {
             let o = off;
-            off += shape.iter().product::<usize>();
+            match shape
+                .iter()
+                .try_fold(1usize, |a, &d| a.checked_mul(d))
+                .and_then(|n| off.checked_add(n))
+            {
+                Some(end) => off = end,
+                None => overflow = true,
+            }
             tensors.push(TensorInfo {
                 name,
                 shape,
@@ -130,7 +147,7 @@ impl Layout {
                 vec![c, c],
                 &mut tensors,
             );
-            let mut dims = vec![3 * c];
+            let mut dims = vec![c3];
             dims.extend_from_slice(&cfg.mlp_hidden);
             dims.push(c);
             let mut mlp = Vec::new();
@@ -152,6 +169,9 @@ impl Layout {
         }
         let last = push("last_lin.weight".into(), vec![cfg.c_out, c], &mut tensors);
         push("last_lin.bias".into(), vec![cfg.c_out], &mut tensors);
+        if overflow {
+            return Err(TOO_LARGE);
+        }
         Ok(Layout {
             first,
             blocks,

@@ -8,7 +8,7 @@ use alloc::vec::Vec;
 
 use crate::error::{Error, Result};
 use crate::io::safetensors::{read_safetensors, write_safetensors};
-use crate::nn::network::{DiffusionNet, NetConfig};
+use crate::nn::network::{DiffusionNet, Layout, NetConfig};
 
 impl DiffusionNet<f32> {
     /// Serialises the parameters (and `metadata`) as safetensors.
@@ -72,15 +72,17 @@ impl DiffusionNet<f32> {
             mlp_hidden,
             dropout,
         };
-        let mut net = DiffusionNet::new(config, 0)?;
-        if st.tensors.len() != net.layout.tensors.len() {
+        // Check every tensor against the file before allocating anything: the sizes come
+        // from the file, and a header may declare widths its data does not hold.
+        let layout = Layout::new(&config)?;
+        if st.tensors.len() != layout.tensors.len() {
             return Err(Error::ShapeMismatch {
                 what: "number of tensors in the weights file",
-                expected: net.layout.tensors.len(),
+                expected: layout.tensors.len(),
                 got: st.tensors.len(),
             });
         }
-        for t in &net.layout.tensors {
+        for t in &layout.tensors {
             let v = st.get(&t.name).ok_or(Error::InvalidParameter {
                 what: "safetensors file lacks a tensor of this architecture",
             })?;
@@ -91,6 +93,13 @@ impl DiffusionNet<f32> {
                     got: v.numel(),
                 });
             }
+        }
+        // Now every parameter is backed by bytes of the file.
+        let mut net = DiffusionNet::new(config, 0)?;
+        for t in &net.layout.tensors {
+            let v = st.get(&t.name).ok_or(Error::InvalidParameter {
+                what: "safetensors file lacks a tensor of this architecture",
+            })?;
             let vals = v.to_f32()?;
             if !vals.iter().all(|x| x.is_finite()) {
                 return Err(Error::NonFiniteResult {
@@ -100,5 +109,65 @@ impl DiffusionNet<f32> {
             net.params[t.offset..t.offset + t.len()].copy_from_slice(&vals);
         }
         Ok((net, st.metadata))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+
+    /// A safetensors file with F32 tensors of the given shapes, all zero (the data is as
+    /// long as the shapes say).
+    fn file(tensors: &[(&str, &[usize])]) -> Vec<u8> {
+        let data: Vec<Vec<f32>> = tensors
+            .iter()
+            .map(|(_, s)| vec![0.0; s.iter().product()])
+            .collect();
+        let list: Vec<(&str, &[usize], &[f32])> = tensors
+            .iter()
+            .zip(&data)
+            .map(|((n, s), d)| (*n, *s, d.as_slice()))
+            .collect();
+        write_safetensors(&list, &[]).unwrap()
+    }
+
+    /// Found by the `load_model` fuzz target: widths declared by zero-size tensors
+    /// (`[2^40, 0]`) drove the allocation of the parameters (terabytes: an abort), or
+    /// overflowed the parameter count (a panic with overflow checks on).
+    #[test]
+    fn declared_widths_do_not_drive_allocation() {
+        let mlp = "block_0.mlp.miniMLP_mlp_layer_000.weight";
+        for huge in [1usize << 40, 1 << 62, usize::MAX] {
+            let f = file(&[
+                ("first_lin.weight", &[1, 1]),
+                ("last_lin.weight", &[huge, 0]),
+                (mlp, &[1, 3]),
+            ]);
+            assert!(DiffusionNet::<f32>::from_safetensors(&f, 0.5).is_err());
+            let f = file(&[
+                ("first_lin.weight", &[1, 1]),
+                ("last_lin.weight", &[1, 1]),
+                ("block_0.diffusion.diffusion_time", &[1]),
+                (mlp, &[huge, 0]),
+                ("block_0.mlp.miniMLP_mlp_layer_001.weight", &[1, 3]),
+            ]);
+            assert!(DiffusionNet::<f32>::from_safetensors(&f, 0.5).is_err());
+        }
+        let cfg = |w: usize| NetConfig {
+            c_in: 1,
+            c_out: 1,
+            width: w,
+            n_blocks: 1,
+            mlp_hidden: vec![1],
+            dropout: 0.0,
+        };
+        assert!(Layout::new(&cfg(usize::MAX / 2)).is_err());
+        assert!(Layout::new(&cfg(1 << 33)).is_err());
+        // A genuine network still round-trips.
+        let net = DiffusionNet::<f32>::new(cfg(4), 3).unwrap();
+        let (back, _) =
+            DiffusionNet::<f32>::from_safetensors(&net.to_safetensors(&[]).unwrap(), 0.5).unwrap();
+        assert_eq!(back.params, net.params);
     }
 }
