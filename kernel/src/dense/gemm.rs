@@ -458,7 +458,9 @@ mod x86 {
                     c0[i] = _mm512_fmadd_ps(ai, b0, c0[i]);
                     c1[i] = _mm512_fmadd_ps(ai, b1, c1[i]);
                 }
-                a = a.add(csa);
+                // After the last step `a` may point past A's allocation (an in-place
+                // column panel): `add` would be undefined behaviour there (miri).
+                a = a.wrapping_add(csa);
                 b = b.add(32);
             }
         }
@@ -498,7 +500,9 @@ mod x86 {
                     c0[i] = _mm256_fmadd_ps(ai, b0, c0[i]);
                     c1[i] = _mm256_fmadd_ps(ai, b1, c1[i]);
                 }
-                a = a.add(csa);
+                // After the last step `a` may point past A's allocation (an in-place
+                // column panel): `add` would be undefined behaviour there (miri).
+                a = a.wrapping_add(csa);
                 b = b.add(16);
             }
         }
@@ -542,7 +546,9 @@ mod wasm {
                     c0[i] = f32x4_add(c0[i], f32x4_mul(ai, b0));
                     c1[i] = f32x4_add(c1[i], f32x4_mul(ai, b1));
                 }
-                a = a.add(csa);
+                // After the last step `a` may point past A's allocation (an in-place
+                // column panel): `add` would be undefined behaviour there (miri).
+                a = a.wrapping_add(csa);
                 b = b.add(8);
             }
         }
@@ -666,15 +672,22 @@ mod tests {
     fn check<T: GemmScalar>(tol: f64) {
         let mut seed = 7u64;
         let mut work = vec![T::ZERO; gemm_req()];
-        // Shapes that cross every block boundary and tile edge.
-        for &(m, k, n) in &[
-            (1, 1, 1),
-            (5, 3, 7),
-            (13, 300, 33),
-            (200, 17, 40),
-            (37, 513, 130),
-            (3, 0, 4),
-        ] {
+        // Shapes that cross every block boundary and tile edge; under miri, small ones that
+        // still cross tile edges and take both the packed-A path (m not a multiple of the
+        // kernel's MR) and the in-place-A path (m = 8 or 12: a multiple of MR = 4, 6, 12).
+        let shapes: &[(usize, usize, usize)] = if cfg!(miri) {
+            &[(1, 1, 1), (5, 3, 7), (8, 5, 6), (12, 2, 33), (3, 0, 4)]
+        } else {
+            &[
+                (1, 1, 1),
+                (5, 3, 7),
+                (13, 300, 33),
+                (200, 17, 40),
+                (37, 513, 130),
+                (3, 0, 4),
+            ]
+        };
+        for &(m, k, n) in shapes {
             for &(ta, tb) in &[(false, false), (true, false), (false, true), (true, true)] {
                 let adata: Vec<T> = (0..m * k).map(|_| T::from_f64(lcg(&mut seed))).collect();
                 let bdata: Vec<T> = (0..k * n).map(|_| T::from_f64(lcg(&mut seed))).collect();
