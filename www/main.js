@@ -1,0 +1,495 @@
+// The page: drop zones, the two views, progress, results, fine-tuning.
+// Automation contract (kept stable): document.body.dataset.state is loading | ready |
+// running | done | error; input#source, input#target and button#match; after a match
+// window.duofmResult = {timings: {stage: ms}, map: [target index per source vertex], ...}.
+
+import { Matcher, Cancelled } from './matcher.js';
+import { Viewer, MODES, makeTextureImage } from './viewer.js';
+
+const $ = (id) => document.getElementById(id);
+const params = new URLSearchParams(location.search);
+const MAX_VERTICES = parseInt(params.get('maxVertices'), 10) || 100000;
+
+const setState = (s) => { document.body.dataset.state = s; };
+const matcher = new Matcher();
+window.duofmResult = null;
+
+// ---------- state ----------
+const files = { source: null, target: null }; // {name, bytes, isDefault}
+let defaults = null;
+let shown = { source: null, target: null }; // mesh payloads from the workers
+let last = null; // the last result (with its shapes)
+let busy = false;
+
+// ---------- views ----------
+const camera0 = { yaw: 0.6, pitch: 0.3, zoom: 1 };
+const camera1 = { ...camera0 };
+const viewers = {};
+try {
+  viewers.source = new Viewer($('view-source'), camera0);
+  viewers.target = new Viewer($('view-target'), camera0);
+  const img = makeTextureImage();
+  viewers.source.setTexture(img);
+  viewers.target.setTexture(img);
+  for (const [role, other] of [['source', 'target'], ['target', 'source']]) {
+    viewers[role].onCamera = () => { if ($('link').checked) viewers[other].dirty = true; };
+    viewers[role].onPick = (v) => pick(role, v);
+  }
+} catch (e) {
+  showError(`3-D view unavailable: ${e.message}`, false);
+}
+
+$('link').addEventListener('change', () => {
+  if (!viewers.target) return;
+  if ($('link').checked) {
+    viewers.target.camera = camera0;
+  } else {
+    Object.assign(camera1, camera0);
+    viewers.target.camera = camera1;
+  }
+  viewers.target.dirty = true;
+});
+$('reset-view').addEventListener('click', () => {
+  for (const c of [camera0, camera1]) Object.assign(c, { yaw: 0.6, pitch: 0.3, zoom: 1 });
+  for (const v of Object.values(viewers)) v.dirty = true;
+});
+
+function textureAxes(ref) {
+  // The two longest bounding-box axes of the source's unit-area shape.
+  const lo = [Infinity, Infinity, Infinity];
+  const hi = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < ref.length; i += 3) {
+    for (let a = 0; a < 3; a++) {
+      lo[a] = Math.min(lo[a], ref[i + a]);
+      hi[a] = Math.max(hi[a], ref[i + a]);
+    }
+  }
+  const order = [0, 1, 2].sort((a, b) => (hi[b] - lo[b]) - (hi[a] - lo[a]));
+  const unit = (a) => [0, 1, 2].map((i) => (i === a ? 1 : 0));
+  return [unit(order[0]), unit(order[1])];
+}
+
+function applyMode() {
+  const mode = MODES[$('mode').value];
+  const scale = Number($('scale').value);
+  const axes = shown.source ? textureAxes(shown.source.normalized) : null;
+  for (const v of Object.values(viewers)) v.setMode(mode, scale, axes);
+}
+$('mode').addEventListener('change', applyMode);
+$('scale').addEventListener('input', applyMode);
+
+function showMesh(role, mesh) {
+  shown[role] = mesh;
+  const v = viewers[role];
+  if (v) {
+    v.setMesh(mesh.positions, mesh.triangles);
+    v.setReference(mesh.normalized);
+  }
+  $(`cap-${role}`).textContent = `${role}: ${mesh.name} (${mesh.info.vertices.toLocaleString()} vertices)`;
+  $(`${role}-info`).textContent = describe(mesh.info);
+  $(`drop-${role}`).classList.remove('bad');
+  applyMode();
+}
+
+function pick(role, v) {
+  if (v === null || v === undefined || !last) return;
+  const other = role === 'source' ? 'target' : 'source';
+  const m = role === 'source' ? last.map[v] : last.reverseMap[v];
+  const col = role === 'source' ? [0.9, 0.15, 0.1] : [0.1, 0.45, 0.95];
+  viewers[role].setMarkers([{ vertex: v, color: col }]);
+  viewers[other].setMarkers([{ vertex: m, color: col }]);
+  $('pick').textContent = role === 'source'
+    ? `source vertex ${v} → target vertex ${m}`
+    : `target vertex ${v} → source vertex ${m} (reverse map)`;
+}
+
+// ---------- statistics ----------
+function describe(info) {
+  const lines = [];
+  lines.push(`${info.vertices.toLocaleString()} vertices, ${info.triangles.toLocaleString()} triangles`
+    + (info.polygons ? ` (${info.polygons} polygons split)` : ''));
+  const topo = [];
+  topo.push(info.closed_manifold ? 'closed manifold' : `${info.boundary_edges} boundary edges (${info.boundary_loops} loops)`);
+  if (info.nonmanifold_edges) topo.push(`${info.nonmanifold_edges} non-manifold edges`);
+  topo.push(`${info.components} component${info.components === 1 ? '' : 's'}`);
+  topo.push(`χ = ${info.euler}`);
+  lines.push(topo.join(', '));
+  const cl = [];
+  if (info.removed_degenerate_faces) cl.push(`${info.removed_degenerate_faces} degenerate faces`);
+  if (info.removed_duplicate_faces) cl.push(`${info.removed_duplicate_faces} duplicate faces`);
+  if (info.removed_unreferenced_vertices) cl.push(`${info.removed_unreferenced_vertices} unreferenced vertices`);
+  lines.push(cl.length ? `clean-up removed ${cl.join(', ')}` : 'clean-up: nothing to change');
+  return lines.join('\n');
+}
+
+// ---------- errors and progress ----------
+function showError(msg, setErrorState = true) {
+  const e = $('error');
+  e.textContent = msg;
+  e.hidden = false;
+  if (setErrorState) setState('error');
+}
+function clearError() {
+  $('error').hidden = true;
+  $('error').textContent = '';
+}
+
+const SIDE = { read: 2, precompute: 30, features: 8 };
+const SIDE_TOTAL = 40;
+const PAIR = { transfer: 1, map: 3, reverse: 3 };
+const PAIR_TOTAL = 7;
+const LABEL = {
+  read: 'reading', precompute: 'eigenpairs', features: 'network', transfer: 'handing over',
+  map: 'solving the map', reverse: 'reverse map', finetune_setup: 'fine-tuning set-up',
+};
+
+function progressTracker() {
+  const done = { source: 0, target: 0, pair: 0 };
+  const active = {};
+  let t0 = performance.now();
+  const update = () => {
+    const side = (done.source + done.target) / (2 * SIDE_TOTAL);
+    $('progress').value = 0.85 * side + 0.15 * (done.pair / PAIR_TOTAL);
+    const now = Object.entries(active).map(([role, st]) => `${role}: ${LABEL[st] || st}`);
+    $('stage').textContent = now.length ? `${now.join(' · ')}… ${((performance.now() - t0) / 1000).toFixed(1)} s` : 'done';
+  };
+  const timer = setInterval(update, 200);
+  return {
+    event(m) {
+      if (m.event === 'mesh') {
+        showMesh(m.role, m.mesh);
+        return;
+      }
+      if (m.event !== 'stage') return;
+      if (m.done) {
+        delete active[m.role];
+        done[m.role] += (m.role === 'pair' ? PAIR : SIDE)[m.stage] || 0;
+      } else {
+        active[m.role] = m.stage;
+      }
+      update();
+    },
+    stop() { clearInterval(timer); },
+    restart() { t0 = performance.now(); },
+  };
+}
+
+function showTimings(timings) {
+  const tb = $('timings').querySelector('tbody');
+  tb.textContent = '';
+  for (const [k, ms] of Object.entries(timings)) {
+    const tr = document.createElement('tr');
+    if (k === 'total') tr.className = 'total';
+    const a = document.createElement('td');
+    a.textContent = k.replace(/_/g, ' ');
+    const b = document.createElement('td');
+    b.className = 'ms';
+    b.textContent = ms >= 1000 ? `${(ms / 1000).toFixed(2)} s` : `${ms.toFixed(0)} ms`;
+    tr.append(a, b);
+    tb.append(tr);
+  }
+}
+
+function setBusy(b, finetuning = false) {
+  busy = b;
+  $('match').disabled = false; // a new match cancels the running one
+  $('cancel').disabled = !b;
+  $('finetune').disabled = b || !last;
+  $('ft-stop').disabled = !finetuning;
+  $('download-map').disabled = b || !last;
+  $('download-ply').disabled = b || !last;
+  $('reset-default').disabled = false;
+}
+
+// Mean Euclidean distance on the unit-area target between matched and true vertex
+// (identity ground truth of the default pair).
+function identityError(map, targetNormalized) {
+  let s = 0;
+  let exact = 0;
+  for (let i = 0; i < map.length; i++) {
+    const j = map[i];
+    const dx = targetNormalized[3 * j] - targetNormalized[3 * i];
+    const dy = targetNormalized[3 * j + 1] - targetNormalized[3 * i + 1];
+    const dz = targetNormalized[3 * j + 2] - targetNormalized[3 * i + 2];
+    s += Math.hypot(dx, dy, dz);
+    if (j === i) exact++;
+  }
+  return { mean_euclidean_unit_area: s / map.length, exact_fraction: exact / map.length };
+}
+
+async function finish(r, src, tgt, extra) {
+  last = { ...r, source: src, target: tgt };
+  if (viewers.source) {
+    viewers.source.setColors(r.sourceColors);
+    viewers.source.setReference(shown.source.normalized);
+    viewers.target.setColors(r.targetColors);
+    viewers.target.setReference(r.targetReference);
+    viewers.source.setMarkers([]);
+    viewers.target.setMarkers([]);
+  }
+  applyMode();
+  showTimings(r.timings);
+  let memory = null;
+  try {
+    memory = await matcher.memory();
+  } catch (e) { /* not essential */ }
+  let isa = null;
+  try {
+    isa = await matcher.isa();
+  } catch (e) { /* not essential */ }
+  const result = {
+    timings: r.timings,
+    map: Array.from(r.map),
+    source: src.name,
+    target: tgt.name,
+    vertices: { source: shown.source.info.vertices, target: shown.target.info.vertices },
+    refine: $('refine').checked,
+    finetuned: !!r.tuned,
+    memory,
+    isa,
+    ...extra,
+  };
+  const parts = [`${src.name} → ${tgt.name}: ${result.map.length.toLocaleString()} vertices matched in ${(r.timings.total / 1000).toFixed(2)} s`];
+  if (src.isDefault && tgt.isDefault) {
+    result.groundTruth = identityError(result.map, shown.target.normalized);
+    parts.push(`default pair, identity ground truth: mean error ${result.groundTruth.mean_euclidean_unit_area.toFixed(4)} (unit-area target), ${(100 * result.groundTruth.exact_fraction).toFixed(1)} % exact`);
+  }
+  if (memory) parts.push(`WebAssembly memory: ${(memory.solver_worker_bytes / 2 ** 20).toFixed(0)} MB + ${(memory.helper_worker_bytes / 2 ** 20).toFixed(0)} MB (two workers)`);
+  if (isa) parts.push(`GEMM kernel: ${isa}`);
+  $('summary').textContent = parts.join('. ') + '.';
+  window.duofmResult = result;
+  $('stage').textContent = `done in ${(r.timings.total / 1000).toFixed(2)} s`;
+  $('progress').value = 1;
+}
+
+// ---------- matching ----------
+let runId = 0;
+
+async function runMatch() {
+  const id = ++runId;
+  if (busy) matcher.cancel();
+  const src = files.source || defaults.source;
+  const tgt = files.target || defaults.target;
+  setState('running');
+  window.duofmResult = null;
+  clearError();
+  setBusy(true);
+  last = null;
+  const prog = progressTracker();
+  try {
+    const r = await matcher.match(src, tgt, { refine: $('refine').checked, maxVertices: MAX_VERTICES }, (m) => prog.event(m));
+    if (id !== runId) return;
+    await finish(r, src, tgt, {});
+    setState('done');
+  } catch (e) {
+    if (id !== runId) return;
+    if (e instanceof Cancelled) {
+      $('stage').textContent = 'cancelled';
+      setState('ready');
+    } else {
+      $('stage').textContent = 'failed';
+      $('progress').value = 0;
+      showError(e.message);
+    }
+  } finally {
+    prog.stop();
+    if (id === runId) setBusy(false);
+  }
+}
+
+$('match').addEventListener('click', () => { runMatch(); });
+$('cancel').addEventListener('click', () => {
+  runId++;
+  matcher.cancel();
+  last = null;
+  setBusy(false);
+  $('stage').textContent = 'cancelled';
+  $('ft-status').textContent = '';
+  setState('ready');
+});
+
+// ---------- files ----------
+async function takeFile(role, file) {
+  const zone = $(`drop-${role}`);
+  if (!file) {
+    files[role] = null;
+    $(`${role}-name`).textContent = role === 'source' ? 'default pair: blob' : 'default pair: bent blob';
+    $(`${role}-info`).textContent = '';
+    zone.classList.remove('bad');
+    return;
+  }
+  const bytes = new Uint8Array(await file.arrayBuffer());
+  files[role] = { name: file.name, bytes, isDefault: false };
+  $(`${role}-name`).textContent = `${file.name} (${(bytes.length / 1024).toFixed(0)} KB)`;
+  $(`${role}-info`).textContent = 'reading…';
+  zone.classList.remove('bad');
+  try {
+    const info = await matcher.inspect(files[role], MAX_VERTICES);
+    if (files[role] && files[role].bytes === bytes) $(`${role}-info`).textContent = `${describe(info)}\npress Match to match it`;
+    if (document.body.dataset.state === 'error' && !busy) {
+      clearError();
+      setState(last ? 'done' : 'ready');
+    }
+  } catch (e) {
+    if (!files[role] || files[role].bytes !== bytes) return;
+    zone.classList.add('bad');
+    $(`${role}-info`).textContent = `cannot use this file: ${e.message}`;
+    if (!busy) showError(`Cannot use the ${role} file: ${e.message}`);
+  }
+}
+
+for (const role of ['source', 'target']) {
+  const input = $(role);
+  input.addEventListener('change', () => takeFile(role, input.files[0] || null));
+  const zone = $(`drop-${role}`);
+  zone.addEventListener('dragover', (e) => { e.preventDefault(); zone.classList.add('over'); });
+  zone.addEventListener('dragleave', () => zone.classList.remove('over'));
+  zone.addEventListener('drop', (e) => {
+    e.preventDefault();
+    zone.classList.remove('over');
+    if (e.dataTransfer.files.length) {
+      input.files = e.dataTransfer.files;
+      input.dispatchEvent(new Event('change'));
+    }
+  });
+}
+
+$('reset-default').addEventListener('click', () => {
+  for (const role of ['source', 'target']) {
+    $(role).value = '';
+    takeFile(role, null);
+  }
+  runMatch();
+});
+
+// ---------- downloads ----------
+function download(name, blob) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+}
+const base = (name) => name.replace(/\.[^.]*$/, '');
+
+$('download-map').addEventListener('click', () => {
+  if (!last) return;
+  download(`${base(last.source.name)}_to_${base(last.target.name)}.txt`,
+    new Blob([Array.from(last.map).join('\n') + '\n'], { type: 'text/plain' }));
+});
+$('download-ply').addEventListener('click', async () => {
+  if (!last) return;
+  try {
+    const bytes = await matcher.coloredTargetPly();
+    download(`${base(last.target.name)}_colored.ply`, new Blob([bytes], { type: 'application/octet-stream' }));
+  } catch (e) {
+    showError(e.message, false);
+  }
+});
+$('download-model').addEventListener('click', async () => {
+  try {
+    const bytes = await matcher.tunedModel();
+    download('duofm-finetuned.safetensors', new Blob([bytes], { type: 'application/octet-stream' }));
+  } catch (e) {
+    showError(e.message, false);
+  }
+});
+
+// ---------- fine-tuning ----------
+function drawLoss(points, withQ) {
+  const c = $('loss');
+  const g = c.getContext('2d');
+  g.clearRect(0, 0, c.width, c.height);
+  const pad = { l: 48, r: 8, t: 10, b: 22 };
+  const w = c.width - pad.l - pad.r;
+  const h = c.height - pad.t - pad.b;
+  g.strokeStyle = '#99a';
+  g.strokeRect(pad.l, pad.t, w, h);
+  if (!points.length) return;
+  const ys = points.flatMap((p) => (withQ ? [p.loss, p.lossC, p.lossQ] : [p.loss]));
+  let lo = Math.min(...ys);
+  let hi = Math.max(...ys);
+  if (hi - lo < 1e-12) { hi += 1; lo -= 1; }
+  const steps = Math.max(points[points.length - 1].steps, 2);
+  const X = (s) => pad.l + (w * (s - 1)) / (steps - 1);
+  const Y = (v) => pad.t + h - (h * (v - lo)) / (hi - lo);
+  g.fillStyle = '#445';
+  g.font = '11px sans-serif';
+  g.fillText(hi.toPrecision(3), 2, pad.t + 8);
+  g.fillText(lo.toPrecision(3), 2, pad.t + h);
+  g.fillText('step', pad.l + w - 24, c.height - 6);
+  g.fillText(`${points.length}`, X(points.length) - 8, c.height - 6);
+  const series = withQ ? [['loss', '#2456a6'], ['lossC', '#2a8a4a'], ['lossQ', '#c0642a']] : [['loss', '#2456a6']];
+  for (const [key, col] of series) {
+    g.strokeStyle = col;
+    g.lineWidth = key === 'loss' ? 2 : 1;
+    g.beginPath();
+    points.forEach((p, i) => (i ? g.lineTo(X(p.step), Y(p[key])) : g.moveTo(X(p.step), Y(p[key]))));
+    g.stroke();
+  }
+  if (withQ) {
+    g.fillStyle = '#2456a6'; g.fillText('total', pad.l + 6, pad.t + 12);
+    g.fillStyle = '#2a8a4a'; g.fillText('‖CCᵀ−I‖²', pad.l + 44, pad.t + 12);
+    g.fillStyle = '#c0642a'; g.fillText('‖QQᴴ−I‖²', pad.l + 110, pad.t + 12);
+  }
+}
+
+$('finetune').addEventListener('click', async () => {
+  if (!last || busy) return;
+  const id = ++runId;
+  const src = last.source;
+  const tgt = last.target;
+  const steps = Math.max(1, Math.min(5000, parseInt($('ft-steps').value, 10) || 200));
+  const lr = Number($('ft-lr').value) || 1e-4;
+  setState('running');
+  window.duofmResult = null;
+  clearError();
+  setBusy(true, true);
+  const points = [];
+  const prog = progressTracker();
+  const t0 = performance.now();
+  try {
+    const r = await matcher.finetune({ steps, lr, useQ: $('ft-q').checked, refine: $('refine').checked }, (m) => {
+      if (m.event === 'loss') {
+        points.push(m);
+        $('progress').value = m.step / m.steps;
+        const rate = (performance.now() - t0) / m.step;
+        $('ft-status').textContent = `step ${m.step}/${m.steps}: loss ${m.loss.toPrecision(4)}${m.withQ ? '' : ' (no Q term: a mesh is not a closed manifold)'} · ${rate.toFixed(0)} ms/step`;
+        drawLoss(points, m.withQ);
+      } else {
+        prog.event(m);
+      }
+    });
+    if (id !== runId) return;
+    await finish(r, src, tgt, {
+      finetune: { steps: r.finetuneSteps, lr, withQ: r.withQ, loss: points.map((p) => p.loss) },
+    });
+    $('download-model').disabled = false;
+    $('ft-status').textContent += ` — done: map solved again with the fine-tuned network (${r.finetuneSteps} steps).`;
+    setState('done');
+  } catch (e) {
+    if (id !== runId) return;
+    showError(e.message);
+  } finally {
+    prog.stop();
+    if (id === runId) setBusy(false);
+  }
+});
+$('ft-stop').addEventListener('click', () => matcher.stopFinetune());
+
+// ---------- start: the bundled default pair ----------
+(async () => {
+  try {
+    const p = await matcher.defaultPair();
+    defaults = {
+      source: { name: 'default-source.off', bytes: p.source, isDefault: true },
+      target: { name: 'default-target.off', bytes: p.target, isDefault: true },
+    };
+    setState('ready');
+    if (params.get('nodefault') === null) await runMatch();
+  } catch (e) {
+    showError(`The page could not start: ${e.message}`);
+  }
+})();
