@@ -188,6 +188,9 @@ pub struct PairOutput {
 /// The DUO-FM loss of a pair and, when `grads = Some((g1, g2))`, its gradients with respect
 /// to the features written into `g1` (`n₁ × d`) and `g2` (`n₂ × d`). `f1` is `n₁ × d`, `f2`
 /// is `n₂ × d`, both row-major.
+///
+/// Errors: size mismatches, and [`Error::NonFiniteResult`] when the maps, the loss or the
+/// gradients are not finite (the gradient buffers then hold unspecified values).
 pub fn pair_loss(
     s1: &PairShape,
     s2: &PairShape,
@@ -253,6 +256,12 @@ pub fn pair_loss(
         grad_f2.fill(0.0);
         s1.project_back(&ga, &gaq, k, kq, d, grad_f1);
         s2.project_back(&gb, &gbq, k, kq, d, grad_f2);
+        // A finite loss can still have an overflowing gradient (huge weights or features).
+        if !grad_f1.iter().chain(grad_f2.iter()).all(|g| g.is_finite()) {
+            return Err(Error::NonFiniteResult {
+                what: "functional-map loss gradient",
+            });
+        }
     }
     Ok(PairOutput {
         c: cs.x,
@@ -261,4 +270,38 @@ pub fn pair_loss(
         loss_q,
         loss,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by the `fmap_solve` fuzz target: a finite loss with an infinite gradient came
+    /// back `Ok`.
+    #[test]
+    fn overflowing_gradient_is_an_error() {
+        // Two orthonormal-ish vectors on 4 vertices, unit mass.
+        let evecs = [0.5, 0.5, 0.5, -0.5, 0.5, 0.5, 0.5, -0.5];
+        let (evals, mass) = ([1.0, 2.0], [1.0; 4]);
+        let mut p = FmapParams {
+            k: 2,
+            kq: 0,
+            lambda: 1.0,
+            ..FmapParams::default()
+        };
+        let s = PairShape::new(&evecs, &evals, &mass, Vec::new(), &[], &p).unwrap();
+        let f1 = [1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.5, -1.0];
+        let f2 = [0.0, 1.0, 1.0, 0.0, 2.0, 1.0, -1.0, 0.5];
+        let (mut g1, mut g2) = ([0.0; 8], [0.0; 8]);
+        let o = pair_loss(&s, &s, &f1, &f2, 2, &p, Some((&mut g1, &mut g2))).unwrap();
+        assert!(o.loss_c > 0.0, "{o:?} {g1:?}");
+        // A weight that keeps the loss finite but not 4 (CCᵀ − I) C times it.
+        p.w_c = f64::MAX / o.loss_c / 2.0;
+        let r = pair_loss(&s, &s, &f1, &f2, 2, &p, Some((&mut g1, &mut g2)));
+        assert!(
+            matches!(r, Err(Error::NonFiniteResult { .. })),
+            "{r:?} {g1:?}"
+        );
+        assert!(pair_loss(&s, &s, &f1, &f2, 2, &p, None).is_ok());
+    }
 }
