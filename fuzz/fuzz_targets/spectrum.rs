@@ -19,7 +19,9 @@ struct Input {
 fuzz_target!(|inp: Input| {
     let n = (inp.n as usize % 40) + 1;
     let k = (inp.k as usize % n) + 1;
-    let mass: Vec<f64> = (0..n).map(|i| 1.0 + *inp.mass.get(i).unwrap_or(&1) as f64 / 16.0).collect();
+    let mass: Vec<f64> = (0..n)
+        .map(|i| 1.0 + *inp.mass.get(i).unwrap_or(&1) as f64 / 16.0)
+        .collect();
     let mut tr = Triplets::new(n, n);
     let mut tc = Triplets::new(n, n);
     let mut diag = vec![0.0f64; n];
@@ -51,7 +53,10 @@ fuzz_target!(|inp: Input| {
             // A zero matrix has an all-zero spectrum, where a relative residual means nothing.
             if a.data().iter().any(|z| z.norm() > 0.0) {
                 let (res, orth) = accuracy(&a, 0.0, &mass, &e);
-                assert!(res < 1e-4 && orth < 1e-8, "residual {res}, orthonormality {orth}");
+                assert!(
+                    res < 1e-4 && orth < 1e-8,
+                    "residual {res}, orthonormality {orth}"
+                );
             }
         }
     } else {
@@ -62,7 +67,10 @@ fuzz_target!(|inp: Input| {
             // meaningful for a PSD matrix.
             if psd {
                 let (res, orth) = accuracy(&a, 1e-8, &mass, &e);
-                assert!(res < 1e-4 && orth < 1e-8, "residual {res}, orthonormality {orth}");
+                assert!(
+                    res < 1e-4 && orth < 1e-8,
+                    "residual {res}, orthonormality {orth}"
+                );
             }
         }
     }
