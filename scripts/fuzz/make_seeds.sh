@@ -1,12 +1,18 @@
 #!/usr/bin/env bash
 # Writes the committed fuzz seed corpus into fuzz/seeds/<target>/ from files the project
 # makes itself (its writers and a few handcrafted edge cases) — never from shared/data.
-# Usage: scripts/fuzz/make_seeds.sh   (needs a release build: cargo build --release)
+# Usage: scripts/fuzz/make_seeds.sh   (needs a release build: cargo build --release; honours
+# CARGO_TARGET_DIR). The safetensors and model seeds come from scripts/fuzz/seedgen, a
+# small program on the kernel's own writers.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-D=target/release/duofm
+T=${CARGO_TARGET_DIR:-target}
+D=$T/release/duofm
 S=fuzz/seeds
-rm -rf "$S"; mkdir -p "$S/read_mesh" "$S/read_npz" "$S/operators" "$S/spectrum"
+rm -rf "$S"
+for t in read_mesh read_npz operators spectrum read_safetensors load_model fmap_solve shape_npz kd_tree_vts; do
+  mkdir -p "$S/$t"
+done
 tmp=$(mktemp -d)
 for ext in off obj ply; do
   "$D" demo-mesh --level 1 --out "$tmp/demo.$ext" 2>/dev/null
@@ -36,5 +42,21 @@ PY
 # operators / spectrum take structured input: libFuzzer grows them from these bytes.
 printf '\001\002\003\004\005\006\007\010\011\012\013\014\015\016\017\020' > "$S/operators/bytes"
 printf '\012\000\001\002\003\004\005\006\007\010\011\012' > "$S/spectrum/bytes"
+# read_safetensors / load_model: written by the kernel's safetensors writer (seedgen).
+CARGO_TARGET_DIR="$T/seedgen" cargo run -q --release --manifest-path scripts/fuzz/seedgen/Cargo.toml -- "$S"
+# shape_npz: byte 0 = raw archive (a real `duofm spectrum` file of the 12-vertex
+# icosahedron, 6 + 3 eigenpairs); byte 1 = a structured description (see the target).
+"$D" spectrum "$tmp/ico.off" --k 6 --kq 3 --out "$tmp/ico_spectrum.npz" 2>/dev/null
+{ printf '\000'; cat "$tmp/ico_spectrum.npz"; } > "$S/shape_npz/ico_spectrum"
+printf '\001\004\003\002\003\005\006\007\010\011\012\013\014\015\016\017\020\021\022\023\024\025\026\027\030\031\032' > "$S/shape_npz/structured"
+# fmap_solve: the first byte picks the check (0/1 Cholesky real/complex, 2 mask,
+# 3/4 regularized solve real/complex, 5 pair loss); the rest are sizes and values.
+for m in 0 1 2 3 4 5; do
+  { printf "\\$(printf %03o $m)"; printf '\003\004\005\000\001\002\003\004\005\006\007\010\011\012\013\014\015\016\017\020\021\022\023\024\025\026\027\030\031\032\033\034\035\036\037\040'; } > "$S/fmap_solve/mode$m"
+done
+# kd_tree_vts: byte 0 = .vts (then a 2-byte vertex count), 1/2 = k-d tree f64/f32.
+printf '\000\012\000\357\273\2773\r\n1\n\n 10\n2' > "$S/kd_tree_vts/vts"
+printf '\001\002\004\020\000\001\001\002\003\000\001\002\003\004\005\006\007\010\011\012\013\014\015\016\017\020\021\022\023\024\025\026\027\030\031\032\033\034\035\036\037\040\003\001\002\003\004\005\006' > "$S/kd_tree_vts/tree_f64"
+printf '\002\003\002\030\001\000\005\004\003\002\001\000\001\002\003\004\005\006\007\010\011\012\013\014\015\016\017\020\021\022\023\024\025\026\027\030\031\032\033\034\035\036\037\040\002\001\002\003\004\005\006' > "$S/kd_tree_vts/tree_f32"
 rm -rf "$tmp"
 echo "seeds written to $S:"; find "$S" -type f | sort
