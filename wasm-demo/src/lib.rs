@@ -46,9 +46,10 @@ use wasm_bindgen::prelude::*;
 pub use load::Loaded;
 pub use pipeline::Prepared;
 
-/// Vertex limit of the page unless it asks for another (`?maxVertices=`): a 100k-vertex
-/// shape needs about 0.6 GB in a worker and a minute of precomputation.
-pub const DEFAULT_MAX_VERTICES: u32 = 100_000;
+/// Vertex limit of the page unless it asks for another (`?maxVertices=`). Matching needs
+/// about 36 MB per 1 000 vertices in a worker (mostly the network's activations), so
+/// 60 000 vertices stay near 2.2 GB, well inside wasm32's 4 GB.
+pub const DEFAULT_MAX_VERTICES: u32 = 60_000;
 
 /// Size of the Laplacian basis (as `duofm match`).
 pub const K_EIG: usize = 128;
@@ -426,6 +427,11 @@ impl MatchResult {
         self.map.clone()
     }
 
+    /// Whether `T₂₁` is computed.
+    pub fn has_reverse(&self) -> bool {
+        self.t21.is_some()
+    }
+
     /// Computes `T₂₁` (as `duofm match --color-out` does, same refinement).
     pub fn add_reverse(&mut self, a: &Shape, b: &Shape, model: &Model) -> Result<(), JsError> {
         let (pa, pb) = (a.prepared()?, b.prepared()?);
@@ -582,6 +588,20 @@ impl FineTuner {
             net: self.trainer.net.clone(),
         }
     }
+}
+
+/// Runs the whole pipeline once on a 162-vertex blob (about 0.1 s once compiled), so that
+/// the engine compiles the hot functions with its optimising tier before a real mesh
+/// arrives: V8 starts WebAssembly in its baseline compiler and a long first call (one
+/// factorisation of a 5k-vertex mesh) would otherwise run there from start to end.
+#[wasm_bindgen]
+pub fn warm_up(model: &Model) -> Result<(), JsError> {
+    let mut mesh = duofm_kernel::mesh::shapes::demo_blob(2);
+    normalize_unit_area(&mut mesh).map_err(js_err)?;
+    let d = precompute(&mesh, K_EIG, 0).map_err(js_err)?;
+    let p = pipeline::prepare(&model.net, d, "warm-up").map_err(js_err)?;
+    pipeline::vertex_map(&p, &p, model.net.config.c_out, true).map_err(js_err)?;
+    Ok(())
 }
 
 /// The bundled default pair as OFF bytes: `which = 0` the source (the demo blob),
