@@ -8,7 +8,15 @@ import { Viewer, MODES, makeTextureImage } from './viewer.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
-const MAX_VERTICES = parseInt(params.get('maxVertices'), 10) || 100000;
+// Vertex limit (as wasm-demo's DEFAULT_MAX_VERTICES): about 36 MB per 1 000 vertices in a
+// worker. Above PARALLEL_LIMIT vertices (both shapes together) one worker prepares both,
+// one after the other: slower, half the peak memory.
+const MAX_VERTICES = parseInt(params.get('maxVertices'), 10) || 60000;
+const PARALLEL_LIMIT = 50000;
+// Above this many vertices (both shapes together) the reverse map T21 — as costly as the
+// map itself — is computed only when needed (picking on the target, the PLY download);
+// until then the target shows the transfer pushed forward along T12.
+const REVERSE_NOW_LIMIT = 40000;
 
 const setState = (s) => { document.body.dataset.state = s; };
 const matcher = new Matcher();
@@ -93,6 +101,10 @@ function showMesh(role, mesh) {
 
 function pick(role, v) {
   if (v === null || v === undefined || !last) return;
+  if (role === 'target' && !last.reverseMap) {
+    needReverse().then(() => pick(role, v), () => {});
+    return;
+  }
   const other = role === 'source' ? 'target' : 'source';
   const m = role === 'source' ? last.map[v] : last.reverseMap[v];
   const col = role === 'source' ? [0.9, 0.15, 0.1] : [0.1, 0.45, 0.95];
@@ -101,6 +113,86 @@ function pick(role, v) {
   $('pick').textContent = role === 'source'
     ? `source vertex ${v} → target vertex ${m}`
     : `target vertex ${v} → source vertex ${m} (reverse map)`;
+}
+
+// The reverse map of a big pair, on demand.
+let reversePending = null;
+function needReverse() {
+  if (last && last.reverseMap) return Promise.resolve();
+  if (!reversePending) {
+    const mine = last;
+    $('pick').textContent = 'computing the reverse map (target → source)…';
+    setBusy(true);
+    reversePending = matcher.reverse().then((rev) => {
+      if (last !== mine) return;
+      Object.assign(last, rev);
+      last.timings[rev.key] = rev.ms;
+      showTimings(last.timings);
+      showTransfer(last);
+      $('pick').textContent = 'reverse map ready: click a point';
+    }).catch((e) => {
+      if (!(e instanceof Cancelled)) showError(e.message, false);
+      throw e;
+    }).finally(() => {
+      reversePending = null;
+      setBusy(false);
+    });
+  }
+  return reversePending;
+}
+
+// `values` (dim per source vertex) carried to the target along T12: each target vertex
+// averages its preimages; those without one take their neighbours' (a few passes).
+function pushForward(map, values, dim, nTarget, triangles) {
+  const acc = new Float64Array(nTarget * dim);
+  const cnt = new Float64Array(nTarget);
+  for (let i = 0; i < map.length; i++) {
+    const j = map[i];
+    cnt[j] += 1;
+    for (let d = 0; d < dim; d++) acc[j * dim + d] += values[i * dim + d];
+  }
+  for (let j = 0; j < nTarget; j++) if (cnt[j]) for (let d = 0; d < dim; d++) acc[j * dim + d] /= cnt[j];
+  let missing = cnt.reduce((n, c) => n + (c ? 0 : 1), 0);
+  for (let pass = 0; pass < 200 && missing; pass++) {
+    const add = new Float64Array(nTarget * dim);
+    const k = new Float64Array(nTarget);
+    for (let t = 0; t < triangles.length; t += 3) {
+      for (let e = 0; e < 3; e++) {
+        const u = triangles[t + e];
+        const w = triangles[t + ((e + 1) % 3)];
+        for (const [p, q] of [[u, w], [w, u]]) {
+          if (cnt[p] && !cnt[q]) {
+            k[q] += 1;
+            for (let d = 0; d < dim; d++) add[q * dim + d] += acc[p * dim + d];
+          }
+        }
+      }
+    }
+    for (let j = 0; j < nTarget; j++) {
+      if (!cnt[j] && k[j]) {
+        for (let d = 0; d < dim; d++) acc[j * dim + d] = add[j * dim + d] / k[j];
+        cnt[j] = 1;
+        missing--;
+      }
+    }
+  }
+  return acc;
+}
+
+// Colours and texture coordinates of both views from a result.
+function showTransfer(r) {
+  if (!viewers.source) return;
+  viewers.source.setColors(r.sourceColors);
+  viewers.source.setReference(shown.source.normalized);
+  if (r.targetColors) {
+    viewers.target.setColors(r.targetColors);
+    viewers.target.setReference(r.targetReference);
+  } else {
+    const n = shown.target.info.vertices;
+    const tri = shown.target.triangles;
+    viewers.target.setColors(Uint8Array.from(pushForward(r.map, r.sourceColors, 3, n, tri), (x) => Math.round(x)));
+    viewers.target.setReference(Float32Array.from(pushForward(r.map, shown.source.normalized, 3, n, tri)));
+  }
 }
 
 // ---------- statistics ----------
@@ -219,11 +311,8 @@ function identityError(map, targetNormalized) {
 
 async function finish(r, src, tgt, extra) {
   last = { ...r, source: src, target: tgt };
+  showTransfer(last);
   if (viewers.source) {
-    viewers.source.setColors(r.sourceColors);
-    viewers.source.setReference(shown.source.normalized);
-    viewers.target.setColors(r.targetColors);
-    viewers.target.setReference(r.targetReference);
     viewers.source.setMarkers([]);
     viewers.target.setMarkers([]);
   }
@@ -245,6 +334,7 @@ async function finish(r, src, tgt, extra) {
     vertices: { source: shown.source.info.vertices, target: shown.target.info.vertices },
     refine: $('refine').checked,
     finetuned: !!r.tuned,
+    parallel: r.parallel !== false,
     memory,
     isa,
     ...extra,
@@ -254,7 +344,12 @@ async function finish(r, src, tgt, extra) {
     result.groundTruth = identityError(result.map, shown.target.normalized);
     parts.push(`default pair, identity ground truth: mean error ${result.groundTruth.mean_euclidean_unit_area.toFixed(4)} (unit-area target), ${(100 * result.groundTruth.exact_fraction).toFixed(1)} % exact`);
   }
-  if (memory) parts.push(`WebAssembly memory: ${(memory.solver_worker_bytes / 2 ** 20).toFixed(0)} MB + ${(memory.helper_worker_bytes / 2 ** 20).toFixed(0)} MB (two workers)`);
+  if (memory) {
+    const mib = (b) => `${(b / 2 ** 20).toFixed(0)} MB`;
+    parts.push(memory.helper_worker_bytes
+      ? `WebAssembly memory: ${mib(memory.solver_worker_bytes)} + ${mib(memory.helper_worker_bytes)} (two workers in parallel)`
+      : `WebAssembly memory: ${mib(memory.solver_worker_bytes)} (one worker, shapes one after the other)`);
+  }
   if (isa) parts.push(`GEMM kernel: ${isa}`);
   $('summary').textContent = parts.join('. ') + '.';
   window.duofmResult = result;
@@ -277,7 +372,12 @@ async function runMatch() {
   last = null;
   const prog = progressTracker();
   try {
-    const r = await matcher.match(src, tgt, { refine: $('refine').checked, maxVertices: MAX_VERTICES }, (m) => prog.event(m));
+    const counts = await Promise.all([src, tgt].map((f) => f.inspection.then((i) => i.vertices, () => 0)));
+    if (id !== runId) return;
+    const parallel = counts[0] + counts[1] <= PARALLEL_LIMIT;
+    const reverse = counts[0] + counts[1] <= REVERSE_NOW_LIMIT;
+    const r = await matcher.match(src, tgt, { refine: $('refine').checked, maxVertices: MAX_VERTICES, parallel, reverse },
+      (m) => prog.event(m));
     if (id !== runId) return;
     await finish(r, src, tgt, {});
     setState('done');
@@ -319,12 +419,14 @@ async function takeFile(role, file) {
     return;
   }
   const bytes = new Uint8Array(await file.arrayBuffer());
-  files[role] = { name: file.name, bytes, isDefault: false };
+  const f = { name: file.name, bytes, isDefault: false };
+  f.inspection = matcher.inspect(f, MAX_VERTICES);
+  files[role] = f;
   $(`${role}-name`).textContent = `${file.name} (${(bytes.length / 1024).toFixed(0)} KB)`;
   $(`${role}-info`).textContent = 'reading…';
   zone.classList.remove('bad');
   try {
-    const info = await matcher.inspect(files[role], MAX_VERTICES);
+    const info = await f.inspection;
     if (files[role] && files[role].bytes === bytes) $(`${role}-info`).textContent = `${describe(info)}\npress Match to match it`;
     if (document.body.dataset.state === 'error' && !busy) {
       clearError();
@@ -451,7 +553,8 @@ $('finetune').addEventListener('click', async () => {
   const prog = progressTracker();
   const t0 = performance.now();
   try {
-    const r = await matcher.finetune({ steps, lr, useQ: $('ft-q').checked, refine: $('refine').checked }, (m) => {
+    const reverse = last.map.length + shown.target.info.vertices <= REVERSE_NOW_LIMIT;
+    const r = await matcher.finetune({ steps, lr, useQ: $('ft-q').checked, refine: $('refine').checked, reverse }, (m) => {
       if (m.event === 'loss') {
         points.push(m);
         $('progress').value = m.step / m.steps;
@@ -483,9 +586,10 @@ $('ft-stop').addEventListener('click', () => matcher.stopFinetune());
 (async () => {
   try {
     const p = await matcher.defaultPair();
+    const known = Promise.resolve({ vertices: 2562 });
     defaults = {
-      source: { name: 'default-source.off', bytes: p.source, isDefault: true },
-      target: { name: 'default-target.off', bytes: p.target, isDefault: true },
+      source: { name: 'default-source.off', bytes: p.source, isDefault: true, inspection: known },
+      target: { name: 'default-target.off', bytes: p.target, isDefault: true, inspection: known },
     };
     setState('ready');
     if (params.get('nodefault') === null) await runMatch();

@@ -110,46 +110,67 @@ export class Matcher {
 
   // Matches {name, bytes} → {name, bytes}. `onEvent` sees {event:'stage', role, stage,
   // done, ms} and {event:'mesh', role, mesh}. Resolves to {timings, map, ...}.
-  async match(source, target, { refine = false, maxVertices }, onEvent) {
+  // `parallel`: the target is prepared by the second worker at the same time (fast);
+  // otherwise both in the first worker, one after the other (half the peak memory).
+  // `reverse`: also compute T21 now (else on demand: reverse()).
+  async match(source, target, { refine = false, maxVertices, parallel = true, reverse = true }, onEvent) {
     this.hasPair = false;
     const t0 = performance.now();
     const [sb, tb, tb2] = [copy(source.bytes), copy(target.bytes), copy(target.bytes)];
-    const [a, b] = await Promise.all([
-      this.solver.call({ op: 'prepare', role: 'source', name: source.name, bytes: sb, maxVertices }, [sb], onEvent),
-      this.helper.call({ op: 'prepare', role: 'target', name: target.name, bytes: tb, maxVertices, export: true }, [tb], onEvent),
-    ]);
-    onEvent({ event: 'stage', stage: 'transfer', role: 'pair', done: false });
-    const adopt = await this.solver.call(
-      { op: 'adopt', role: 'target', name: target.name, bytes: tb2, blob: b.blob.buffer, maxVertices },
-      [tb2, b.blob.buffer]);
-    onEvent({ event: 'stage', stage: 'transfer', role: 'pair', done: true, ms: adopt.ms });
-    const m = await this.solver.call({ op: 'match', refine }, [], onEvent);
+    const prepSource = () => this.solver.call(
+      { op: 'prepare', role: 'source', name: source.name, bytes: sb, maxVertices }, [sb], onEvent);
+    let a;
+    let b;
+    let adopt = null;
+    if (parallel) {
+      [a, b] = await Promise.all([
+        prepSource(),
+        this.helper.call({ op: 'prepare', role: 'target', name: target.name, bytes: tb, maxVertices, export: true }, [tb], onEvent),
+      ]);
+      onEvent({ event: 'stage', stage: 'transfer', role: 'pair', done: false });
+      adopt = await this.solver.call(
+        { op: 'adopt', role: 'target', name: target.name, bytes: tb2, blob: b.blob.buffer, maxVertices },
+        [tb2, b.blob.buffer]);
+      onEvent({ event: 'stage', stage: 'transfer', role: 'pair', done: true, ms: adopt.ms });
+    } else {
+      this.helper.stop(null); // its memory back
+      a = await prepSource();
+      b = await this.solver.call({ op: 'prepare', role: 'target', name: target.name, bytes: tb, maxVertices }, [tb], onEvent);
+      onEvent({ event: 'stage', stage: 'transfer', role: 'pair', done: true, ms: 0 });
+    }
+    const m = await this.solver.call({ op: 'match', refine, reverse }, [], onEvent);
     const timings = {
+      ...(a.timings.warm_up || b.timings.warm_up
+        ? { warm_up: Math.max(a.timings.warm_up || 0, b.timings.warm_up || 0) } : {}),
       read_source: a.timings.read,
       read_target: b.timings.read,
       precompute_source: a.timings.precompute,
       precompute_target: b.timings.precompute,
       features_source: a.timings.features,
       features_target: b.timings.features,
-      transfer: adopt.ms,
+      ...(adopt ? { transfer: adopt.ms } : {}),
       ...m.timings,
       total: performance.now() - t0,
     };
     this.hasPair = true;
-    return { ...m, timings };
+    return { ...m, timings, parallel };
   }
 
   // Fine-tunes on the matched pair; `onEvent` also sees {event:'loss', step, loss, ...}.
-  async finetune({ steps, lr, useQ, refine }, onEvent) {
+  async finetune({ steps, lr, useQ, refine, reverse = true }, onEvent) {
     if (!this.hasPair) throw new Error('match a pair first');
     const t0 = performance.now();
-    const r = await this.solver.call({ op: 'finetune', steps, lr, useQ, refine }, [], onEvent);
+    const r = await this.solver.call({ op: 'finetune', steps, lr, useQ, refine, reverse }, [], onEvent);
     r.timings.total = performance.now() - t0;
     return r;
   }
 
   stopFinetune() {
     this.solver.post({ op: 'stop' });
+  }
+
+  reverse(onEvent) {
+    return this.solver.call({ op: 'reverse' }, [], onEvent);
   }
 
   coloredTargetPly() {

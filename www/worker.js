@@ -29,7 +29,18 @@ async function setup(needModel) {
     const r = await fetch(new URL('./pkg/duofm-faust.safetensors', import.meta.url));
     if (!r.ok) throw new Error(`cannot load the model (HTTP ${r.status})`);
     model = new wasm.Model(new Uint8Array(await r.arrayBuffer()));
+    const t = now();
+    wasm.warm_up(model);
+    warmUpMs = now() - t;
   }
+}
+
+// Time of the warm-up run (wasm.warm_up), reported once with the first request.
+let warmUpMs = 0;
+function takeWarmUp() {
+  const t = warmUpMs;
+  warmUpMs = 0;
+  return t;
 }
 
 const now = () => performance.now();
@@ -69,6 +80,28 @@ function currentModel() {
   return tuned || model;
 }
 
+// Computes T21 of the current result if needed; the display data that depends on it.
+function reverse(id) {
+  if (!result) throw new Error('no match yet');
+  const a = shapes.source;
+  const b = shapes.target;
+  let ms = 0;
+  if (!result.has_reverse()) {
+    ms = timed(id, 'reverse', 'pair', () => result.add_reverse(a, b, currentModel()))[1];
+  }
+  const value = {
+    reverseMap: result.reverse_map(a, b),
+    targetColors: result.target_colors(a, b),
+    targetReference: result.target_reference(a, b),
+  };
+  return {
+    ms,
+    key: result.refine ? 'reverse_map_zoomout' : 'reverse_map',
+    value,
+    transfer: [value.reverseMap.buffer, value.targetColors.buffer, value.targetReference.buffer],
+  };
+}
+
 const yieldToEvents = () => new Promise((r) => setTimeout(r, 0));
 
 const ops = {
@@ -98,6 +131,8 @@ const ops = {
       tuned = null;
     }
     const timings = {};
+    const w = takeWarmUp();
+    if (w) timings.warm_up = w;
     const [s, tRead] = timed(m.id, 'read', m.role, () => parse(m, m.role));
     timings.read = tRead;
     self.postMessage({ id: m.id, event: 'mesh', role: m.role, mesh: meshPayload(s) });
@@ -123,7 +158,8 @@ const ops = {
     return { value: { ms: now() - t } };
   },
 
-  // Solve T12 (the contract) and T21 (display), with the shipped or fine-tuned model.
+  // Solve T12 (the contract) and, unless `reverse` is false, T21 (display, picking on
+  // the target, the coloured PLY), with the shipped or fine-tuned model.
   async match(m) {
     await setup(true);
     dropResult();
@@ -134,27 +170,28 @@ const ops = {
     const timings = {};
     const [r, tMap] = timed(m.id, 'map', 'pair', () => wasm.match_shapes(a, b, net, !!m.refine));
     result = r;
+    result.refine = !!m.refine;
     timings[m.refine ? 'map_zoomout' : 'map'] = tMap;
-    const tRev = timed(m.id, 'reverse', 'pair', () => r.add_reverse(a, b, net))[1];
-    timings[m.refine ? 'reverse_map_zoomout' : 'reverse_map'] = tRev;
-    const value = {
-      timings,
-      map: r.map(),
-      reverseMap: r.reverse_map(a, b),
-      sourceColors: r.source_colors(a),
-      targetColors: r.target_colors(a, b),
-      targetReference: r.target_reference(a, b),
-      tuned: !!tuned,
-    };
-    return {
-      value,
-      transfer: [value.map.buffer, value.reverseMap.buffer, value.sourceColors.buffer,
-        value.targetColors.buffer, value.targetReference.buffer],
-    };
+    const value = { timings, map: r.map(), sourceColors: r.source_colors(a), tuned: !!tuned };
+    const transfer = [value.map.buffer, value.sourceColors.buffer];
+    if (m.reverse !== false) {
+      const rev = reverse(m.id);
+      timings[rev.key] = rev.ms;
+      Object.assign(value, rev.value);
+      transfer.push(...rev.transfer);
+    }
+    return { value, transfer };
   },
 
-  async ply() {
+  // T21 after a match made with `reverse: false`.
+  async reverse(m) {
+    const rev = reverse(m.id);
+    return { value: { ms: rev.ms, key: rev.key, ...rev.value }, transfer: rev.transfer };
+  },
+
+  async ply(m) {
     if (!result) throw new Error('no match yet');
+    reverse(m.id);
     const bytes = result.colored_target_ply(shapes.source, shapes.target);
     return { value: bytes, transfer: [bytes.buffer] };
   },
@@ -195,7 +232,7 @@ const ops = {
     }
     timings.features_source = timed(m.id, 'features', 'source', () => a.compute_features(tuned))[1];
     timings.features_target = timed(m.id, 'features', 'target', () => b.compute_features(tuned))[1];
-    const r = await ops.match({ id: m.id, refine: m.refine });
+    const r = await ops.match({ id: m.id, refine: m.refine, reverse: m.reverse });
     Object.assign(r.value.timings, timings);
     r.value.finetuneSteps = done;
     r.value.withQ = withQ;
