@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# CI for the in-browser matcher (wasm-demo/ + www/): installs what it needs on a fresh
+# Debian machine, builds the page, runs the wasm-bindgen-test tests in headless Chromium
+# and the Playwright end-to-end test (tests/web/e2e.mjs). Exits non-zero on any failure.
+#
+# Under CI=true a missing ../shared/data (or $DUOFM_DATA) fails: the upload test needs
+# FAUST_r. The native-parity checks use $DUOFM_BIN, else ${CARGO_TARGET_DIR:-target}/release/duofm,
+# built here if missing. Screenshots and results.json go to $WEB_ARTEFACTS
+# (default tests/web/artefacts, git-ignored).
+#
+# About 4–8 minutes on a fresh 2-core machine (wasm-bindgen-cli install ~2–3 min, wasm
+# build ~1–2 min, tests ~2 min); seconds to a minute when the tools and builds are there.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+ROOT=$PWD
+export CARGO_TERM_COLOR=never
+export PATH="$ROOT/.tools/node_modules/.bin:$HOME/.cargo/bin:$PATH"
+TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target}
+
+DATA=${DUOFM_DATA:-../shared/data}
+if [ ! -f "$DATA/FAUST_r/shapes_test/tr_reg_080.off" ]; then
+  if [ "${CI:-}" = "true" ]; then
+    echo "web: benchmark data not found at $DATA (set DUOFM_DATA; see shared/data/SOURCES.md)" >&2
+    exit 1
+  fi
+  echo "web: no benchmark data at $DATA: the FAUST upload test will be skipped" >&2
+fi
+
+echo "== web: system packages (chromium, chromedriver)"
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+  if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
+  $SUDO apt-get update
+  # Not Debian's binaryen: its wasm-opt (v108) corrupts wasm-bindgen's output.
+  $SUDO apt-get install -y --no-install-recommends chromium chromium-driver
+fi
+chromium --version
+
+echo "== web: rust target and wasm-bindgen-cli"
+rustup target add wasm32-unknown-unknown
+cargo metadata --format-version 1 >/dev/null   # makes sure Cargo.lock lists wasm-bindgen
+WB=$(awk '/^name = "wasm-bindgen"$/{getline; gsub(/"/,"",$3); print $3}' Cargo.lock)
+if ! wasm-bindgen --version 2>/dev/null | grep -qx "wasm-bindgen $WB"; then
+  # No --locked: its lockfile pins a crate this registry mirror does not serve.
+  cargo install wasm-bindgen-cli --version "$WB"
+fi
+wasm-bindgen --version
+
+echo "== web: npm tools (binaryen's wasm-opt, playwright-core) in .tools/"
+if [ ! -x .tools/node_modules/.bin/wasm-opt ] || [ ! -f .tools/node_modules/playwright-core/package.json ]; then
+  npm install --no-save --no-audit --no-fund --prefix .tools binaryen@132 playwright-core@1.66.0
+fi
+wasm-opt --version
+
+echo "== web: build www/pkg"
+scripts/build-web.sh
+
+echo "== web: wasm-bindgen-test in headless Chromium"
+# The same profile settings as build-web.sh, so the kernel is not compiled twice.
+(
+  export CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner
+  export CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUSTFLAGS="-C target-feature=+simd128"
+  export CARGO_PROFILE_RELEASE_LTO=true CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 CARGO_PROFILE_RELEASE_DEBUG=0
+  export CHROMEDRIVER=/usr/bin/chromedriver
+  cd wasm-demo   # wasm-bindgen-test-runner reads webdriver.json from here
+  cargo test --release -p duofm-wasm-demo --target wasm32-unknown-unknown --test web
+)
+
+echo "== web: native duofm for the parity checks"
+DUOFM_BIN=${DUOFM_BIN:-$TARGET_DIR/release/duofm}
+if [ ! -x "$DUOFM_BIN" ]; then
+  cargo build --release --bin duofm
+fi
+export DUOFM_BIN DUOFM_DATA="$DATA"
+
+echo "== web: end-to-end test (playwright-core, headless Chromium)"
+node tests/web/e2e.mjs
+echo "== web: all checks passed"
