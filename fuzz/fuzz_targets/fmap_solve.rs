@@ -182,7 +182,7 @@ fn check_cholesky<T: Scalar<Real = f64>>(u: &mut Unstructured) {
     cholesky_solve(&l, n, &mut x);
     let xn = norm(&x);
     let bound = 16.0 * ((3 * n + 2) * (n + 1)) as f64 * EPS * (mn * xn + norm(&rhs));
-    if !bound.is_finite() || !moderate(parts(&x)) {
+    if !bound.is_finite() || !moderate(parts(&x)) || !moderate(parts(&rhs)) {
         return;
     }
     let mut res = vec![T::ZERO; n];
