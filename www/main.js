@@ -115,28 +115,35 @@ function pick(role, v) {
     : `target vertex ${v} → source vertex ${m} (reverse map)`;
 }
 
-// The reverse map of a big pair, on demand.
+// The reverse map T21: in the background right after a match of a small pair (the match
+// itself, like `duofm match`, is T12 only), on demand for a big one. In the background
+// the page stays idle (a new match just queues behind it in the worker).
 let reversePending = null;
-function needReverse() {
+let reversePendingFor = null;
+function needReverse(background = false) {
   if (last && last.reverseMap) return Promise.resolve();
-  if (!reversePending) {
+  if (!reversePending || reversePendingFor !== last) {
     const mine = last;
-    $('pick').textContent = 'computing the reverse map (target → source)…';
-    setBusy(true);
-    reversePending = matcher.reverse().then((rev) => {
+    if (!background) {
+      $('pick').textContent = 'computing the reverse map (target → source)…';
+      setBusy(true);
+    }
+    const p = matcher.reverse().then((rev) => {
       if (last !== mine) return;
       Object.assign(last, rev);
       last.timings[rev.key] = rev.ms;
       showTimings(last.timings);
       showTransfer(last);
-      $('pick').textContent = 'reverse map ready: click a point';
+      if (!background) $('pick').textContent = 'reverse map ready: click a point';
     }).catch((e) => {
-      if (!(e instanceof Cancelled)) showError(e.message, false);
+      if (!(e instanceof Cancelled) && last === mine) showError(e.message, false);
       throw e;
     }).finally(() => {
-      reversePending = null;
-      setBusy(false);
+      if (reversePending === p) reversePending = null;
+      if (!background) setBusy(false);
     });
+    reversePending = p;
+    reversePendingFor = mine;
   }
   return reversePending;
 }
@@ -375,12 +382,12 @@ async function runMatch() {
     const counts = await Promise.all([src, tgt].map((f) => f.inspection.then((i) => i.vertices, () => 0)));
     if (id !== runId) return;
     const parallel = counts[0] + counts[1] <= PARALLEL_LIMIT;
-    const reverse = counts[0] + counts[1] <= REVERSE_NOW_LIMIT;
-    const r = await matcher.match(src, tgt, { refine: $('refine').checked, maxVertices: MAX_VERTICES, parallel, reverse },
+    const r = await matcher.match(src, tgt, { refine: $('refine').checked, maxVertices: MAX_VERTICES, parallel, reverse: false },
       (m) => prog.event(m));
     if (id !== runId) return;
     await finish(r, src, tgt, {});
     setState('done');
+    if (counts[0] + counts[1] <= REVERSE_NOW_LIMIT) needReverse(true).catch(() => {});
   } catch (e) {
     if (id !== runId) return;
     if (e instanceof Cancelled) {
@@ -553,8 +560,8 @@ $('finetune').addEventListener('click', async () => {
   const prog = progressTracker();
   const t0 = performance.now();
   try {
-    const reverse = last.map.length + shown.target.info.vertices <= REVERSE_NOW_LIMIT;
-    const r = await matcher.finetune({ steps, lr, useQ: $('ft-q').checked, refine: $('refine').checked, reverse }, (m) => {
+    const small = last.map.length + shown.target.info.vertices <= REVERSE_NOW_LIMIT;
+    const r = await matcher.finetune({ steps, lr, useQ: $('ft-q').checked, refine: $('refine').checked, reverse: false }, (m) => {
       if (m.event === 'loss') {
         points.push(m);
         $('progress').value = m.step / m.steps;
@@ -572,6 +579,7 @@ $('finetune').addEventListener('click', async () => {
     $('download-model').disabled = false;
     $('ft-status').textContent += ` — done: map solved again with the fine-tuned network (${r.finetuneSteps} steps).`;
     setState('done');
+    if (small) needReverse(true).catch(() => {});
   } catch (e) {
     if (id !== runId) return;
     showError(e.message);

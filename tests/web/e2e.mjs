@@ -118,12 +118,15 @@ async function matchFiles(page, a, b, timeout = 180000) {
 }
 
 function nativeMatch(a, b, out) {
-  const p = spawnSync(DUOFM_BIN, ['match', a, b, '--out', out], { encoding: 'utf8' });
+  // bash's `times` gives the child's CPU time (user, system) on its second line.
+  const p = spawnSync('bash', ['-c', '"$0" match "$1" "$2" --out "$3" || exit $?; times', DUOFM_BIN, a, b, out], { encoding: 'utf8' });
   if (p.status !== 0) throw new Error(`duofm match failed: ${p.stderr}`);
   const m = /total ([\d.]+) s: source ([\d.]+) s, target ([\d.]+) s, map ([\d.]+) s/.exec(p.stderr);
+  const sec = (t) => { const x = /(\d+)m([\d.]+)s/.exec(t); return x ? 60 * Number(x[1]) + Number(x[2]) : NaN; };
+  const cpu = p.stdout.trim().split('\n').pop().trim().split(/\s+/).map(sec);
   return {
     map: fs.readFileSync(out, 'utf8').trim().split('\n').map(Number),
-    seconds: m ? { total: +m[1], source: +m[2], target: +m[3], map: +m[4] } : null,
+    seconds: m ? { total: +m[1], source: +m[2], target: +m[3], map: +m[4], cpu: cpu[0] + cpu[1] } : null,
   };
 }
 
@@ -143,9 +146,23 @@ function meanIdentityError(map, targetNormalized) {
   return s / map.length;
 }
 
+// CPU seconds (user + system) used so far by this browser's renderer processes (the page
+// and its workers): a cost that the shared machine's load does not inflate the way it
+// inflates wall-clock times.
+function rendererCpuSeconds() {
+  let ticks = 0;
+  for (const pid of rendererPids()) {
+    try {
+      const f = fs.readFileSync(`/proc/${pid}/stat`, 'utf8').split(') ')[1].split(' ');
+      ticks += Number(f[11]) + Number(f[12]); // utime, stime (fields 14, 15)
+    } catch { /* gone */ }
+  }
+  return ticks / 100; // USER_HZ
+}
+
 // Peak resident memory (VmHWM) of this browser's renderer processes (a page and its
 // workers live in one renderer).
-function rendererPeakBytes() {
+function rendererPids() {
   const root = process.pid; // playwright starts Chromium as a child of this process
   const parent = (pid) => {
     try {
@@ -158,11 +175,20 @@ function rendererPeakBytes() {
     for (let p = pid, i = 0; p > 1 && i < 10; p = parent(p), i++) if (p === root) return true;
     return false;
   };
-  let peak = 0;
+  const out = [];
   for (const pid of fs.readdirSync('/proc').filter((d) => /^\d+$/.test(d)).map(Number)) {
     try {
       const cmd = fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8');
-      if (!cmd.includes('--type=renderer') || !descends(pid)) continue;
+      if (cmd.includes('--type=renderer') && descends(pid)) out.push(pid);
+    } catch { /* gone */ }
+  }
+  return out;
+}
+
+function rendererPeakBytes() {
+  let peak = 0;
+  for (const pid of rendererPids()) {
+    try {
       const hwm = /VmHWM:\s+(\d+) kB/.exec(fs.readFileSync(`/proc/${pid}/status`, 'utf8'));
       if (hwm) peak = Math.max(peak, 1024 * Number(hwm[1]));
     } catch { /* gone */ }
@@ -283,6 +309,8 @@ async function mainChecks() {
     await page.setInputFiles('#source', fa);
     await page.waitForFunction(() => /vertices/.test(document.getElementById('source-info').textContent), null, { timeout: 30000 });
     await page.setInputFiles('#target', fb);
+    await page.waitForFunction(() => /vertices/.test(document.getElementById('target-info').textContent), null, { timeout: 30000 });
+    let cpu0 = rendererCpuSeconds();
     await page.click('#match');
     // The page keeps drawing while the workers compute.
     const frame = await page.evaluate(() => new Promise((res) => {
@@ -292,24 +320,29 @@ async function mainChecks() {
     check('page stays responsive during a match', frame < 1000, `two frames in ${frame.toFixed(0)} ms`);
     s = await waitState(page, ['done', 'error'], 180000);
     r = await result(page);
+    const cpuRuns = [rendererCpuSeconds() - cpu0];
     check('uploaded FAUST pair matched', s === 'done' && r && r.map.length === 5000 && r.source === 'tr_reg_080.off',
       s === 'done' ? `${(r.timings.total / 1000).toFixed(2)} s` : await page.textContent('#error'));
     await page.screenshot({ path: path.join(ART, '6-faust-upload.png') });
     if (r) {
-      results.faust = { vertices: r.vertices, timings: r.timings, memory: r.memory, runs: [r.timings] };
+      results.faust = { vertices: r.vertices, timings: r.timings, memory: r.memory, runs: [r.timings], cpuRuns };
       check('FAUST map in range', r.map.every((j) => Number.isInteger(j) && j >= 0 && j < 5001));
       const bench = parseInt(process.env.WEB_BENCH || '0', 10);
       for (let i = 0; i < bench; i++) {
+        cpu0 = rendererCpuSeconds();
         await page.click('#match');
         await waitState(page, ['running'], 10000).catch(() => {});
         await waitState(page, ['done', 'error'], 180000);
+        cpuRuns.push(rendererCpuSeconds() - cpu0);
         const rr = await result(page);
         if (rr) results.faust.runs.push(rr.timings);
       }
+      results.faust.loadAverage = os.loadavg();
       if (fs.existsSync(DUOFM_BIN)) {
         const nat = nativeMatch(fa, fb, path.join(TMP, 'faust-native.txt'));
         const c = compareMaps(r.map, nat.map);
-        results.faust.native = { seconds: nat.seconds, identical: c };
+        results.faust.native = { seconds: nat.seconds, identical: c, runs: [nat.seconds] };
+        for (let i = 0; i < bench; i++) results.faust.native.runs.push(nativeMatch(fa, fb, path.join(TMP, 'faust-native.txt')).seconds);
         check('FAUST pair: browser map = native duofm match', c.fraction >= MIN_IDENTICAL_FRACTION,
           `${c.same}/${c.n} identical (${(100 * c.fraction).toFixed(2)} %)`);
       } else {
