@@ -49,6 +49,11 @@ fn main() {
         net.forward(&a.input, &a.wks, Mode::Eval, &mut tape, &mut out)
             .unwrap();
     });
+    let mut tape2 = Tape::with_threads(2);
+    let t_eval2 = best(reps, || {
+        net.forward(&a.input, &a.wks, Mode::Eval, &mut tape2, &mut out)
+            .unwrap();
+    });
     let mut grads = vec![0.0f32; net.layout.total];
     let dout = vec![1e-3f32; a.n() * 128];
     let t_fb = best(reps, || {
@@ -74,6 +79,11 @@ fn main() {
         "eval forward (A)            {:8.1} ms   {:6.1} GFLOP/s",
         t_eval * 1e3,
         fl(a.n()) / t_eval / 1e9
+    );
+    println!(
+        "eval forward (A), 2 threads {:8.1} ms   {:6.1} GFLOP/s",
+        t_eval2 * 1e3,
+        fl(a.n()) / t_eval2 / 1e9
     );
     println!(
         "forward+backward (A, train) {:8.1} ms   {:6.1} GFLOP/s",

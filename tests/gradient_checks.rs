@@ -234,7 +234,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             let mut bt = BlockTape::default();
             bt.prepare(n, s.k, c, &hidden, true);
             let mut sc = Scratch::default();
-            sc.prepare(n, s.k, c, c);
+            sc.prepare(n, s.k, c, c, 1);
             let mut out = vec![0.0; n * c];
             let (p, x) = th.split_at(total);
             bt.x[..n * c].copy_from_slice(x);
@@ -259,7 +259,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
         let mut grads = vec![0.0; total];
         let mut dx = vec![0.0; n * c];
         let mut sc2 = Scratch::default();
-        sc2.prepare(n, s.k, c, c);
+        sc2.prepare(n, s.k, c, c, 1);
         block::backward(
             &s,
             &net.params,

@@ -109,7 +109,7 @@ def main():
         return float(m.group(1))
 
     ours = {
-        "eval forward (A)": grab("eval forward (A)"),
+        "eval forward (A)": grab("eval forward (A), 2 threads"),
         "fwd+bwd A and B, no map layers": grab("forward+backward (A and B, 2 threads, no map layers)"),
         "full training step": grab("training step, 2 threads"),
     }

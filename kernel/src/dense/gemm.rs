@@ -18,7 +18,9 @@
 //!
 //! With the `std` feature the x86-64 kernel is chosen at run time from the CPU's features;
 //! without it, from the compile-time target features. The routine allocates nothing: the
-//! caller passes a packing buffer of [`gemm_req`] elements.
+//! caller passes a packing buffer of [`gemm_req`] elements. With the `parallel` feature, a
+//! buffer of two such workspaces asks for two threads (the rows of `C` are split); the
+//! caller thus chooses the parallelism by the memory it provides.
 
 use crate::error::{Error, Result};
 use crate::scalar::Real;
@@ -166,7 +168,7 @@ pub struct Kernel<T> {
 }
 
 /// Scalars the packed GEMM is implemented for.
-pub trait GemmScalar: Real {
+pub trait GemmScalar: Real + Send + Sync {
     /// The best micro-kernel for this CPU.
     fn best_kernel() -> Kernel<Self>;
     /// Every kernel this CPU can run (for tests and benchmarks).
@@ -227,6 +229,45 @@ pub fn gemm_with<T: GemmScalar>(
     if m == 0 || n == 0 {
         return Ok(());
     }
+    #[cfg(feature = "parallel")]
+    {
+        // Two whole workspaces: split the rows of C (and A) between two threads.
+        if work.len() >= 2 * gemm_req() && m >= 8 * kernel.mr && m * n * k >= 1 << 20 {
+            let half = (m / 2).div_ceil(kernel.mr) * kernel.mr;
+            let (w0, w1) = work.split_at_mut(gemm_req());
+            let a0 = MatRef { rows: half, ..a };
+            let a1 = MatRef {
+                data: &a.data[half * a.rs..],
+                rows: m - half,
+                ..a
+            };
+            let ld = c.ld;
+            let (c0, c1) = c.data.split_at_mut(half * ld);
+            let c0 = MatMut {
+                data: c0,
+                rows: half,
+                cols: n,
+                ld,
+            };
+            let c1 = MatMut {
+                data: c1,
+                rows: m - half,
+                cols: n,
+                ld,
+            };
+            let (r0, r1) = std::thread::scope(|sc| {
+                let h = sc.spawn(move || {
+                    gemm_with(kernel, alpha, a1, b, beta, c1, &mut w1[..gemm_req()])
+                });
+                let r0 = gemm_with(kernel, alpha, a0, b, beta, c0, &mut w0[..gemm_req()]);
+                (r0, h.join())
+            });
+            r0?;
+            return r1.unwrap_or(Err(Error::InvalidParameter {
+                what: "gemm worker thread panicked",
+            }));
+        }
+    }
     let ld = c.ld;
     let cdata = c.data;
     if k == 0 {
@@ -255,8 +296,11 @@ pub fn gemm_with<T: GemmScalar>(
             let mut ic = 0;
             while ic < m {
                 let mc = MC.min(m - ic);
-                if !direct || mc % mr != 0 {
-                    pack_a(&a, ic, mc, pc, kc, mr, ap);
+                // Rows of full panels; with `direct`, only the rows after them are packed
+                // (into the first panel slot).
+                let full = if direct { mc - mc % mr } else { 0 };
+                if full < mc {
+                    pack_a(&a, ic + full, mc - full, pc, kc, mr, ap);
                 }
                 let mut jr = 0;
                 while jr < nc {
@@ -265,13 +309,13 @@ pub fn gemm_with<T: GemmScalar>(
                     let mut ir = 0;
                     while ir < mc {
                         let mr_eff = mr.min(mc - ir);
-                        let (aptr, rsa, csa) = if direct && mc % mr == 0 {
+                        let (aptr, rsa, csa) = if ir < full {
                             // SAFETY: the view's extent was checked at construction, so
                             // rows ic+ir..ic+ir+mr and columns pc..pc+kc are in bounds.
                             let off = (ic + ir) * a.rs + pc * a.cs;
                             (unsafe { a.data.as_ptr().add(off) }, a.rs, a.cs)
                         } else {
-                            (ap[(ir / mr) * mr * kc..].as_ptr(), 1, mr)
+                            (ap[((ir - full) / mr) * mr * kc..].as_ptr(), 1, mr)
                         };
                         // SAFETY: A is either in bounds in place (above) or a packed panel
                         // of kc·mr elements (zero-padded); the B panel holds kc·nr packed
@@ -749,6 +793,40 @@ mod tests {
     #[test]
     fn gemm_matches_naive_f32_all_kernels() {
         check::<f32>(1e-5);
+    }
+
+    /// With two workspaces (and the `parallel` feature) the rows are split between two
+    /// threads; the result is the same as with one.
+    #[test]
+    fn two_workspaces_give_the_same_result() {
+        let (m, k, n) = (301, 70, 45);
+        let a: Vec<f32> = (0..m * k).map(|i| ((i * 7) % 13) as f32 - 6.0).collect();
+        let b: Vec<f32> = (0..k * n).map(|i| ((i * 5) % 11) as f32 - 5.0).collect();
+        let mut c1 = vec![0.0f32; m * n];
+        let mut c2 = vec![1.0f32; m * n];
+        let mut w1 = vec![0.0f32; gemm_req()];
+        let mut w2 = vec![0.0f32; 2 * gemm_req()];
+        let am = MatRef::row_major(&a, m, k).unwrap();
+        let bm = MatRef::row_major(&b, k, n).unwrap();
+        gemm(
+            1.0,
+            am,
+            bm,
+            0.0,
+            MatMut::row_major(&mut c1, m, n).unwrap(),
+            &mut w1,
+        )
+        .unwrap();
+        gemm(
+            1.0,
+            am,
+            bm,
+            0.0,
+            MatMut::row_major(&mut c2, m, n).unwrap(),
+            &mut w2,
+        )
+        .unwrap();
+        assert_eq!(c1, c2);
     }
 
     #[test]

@@ -104,8 +104,9 @@ impl<T: NnFloat> BlockTape<T> {
 }
 
 impl<T: NnFloat> Scratch<T> {
-    /// Makes room for `n` vertices (grows only).
-    pub fn prepare(&mut self, n: usize, k: usize, c: usize, hmax: usize) {
+    /// Makes room for `n` vertices (grows only), with GEMM workspace for `threads` threads
+    /// (more than one only matters with the `parallel` feature).
+    pub fn prepare(&mut self, n: usize, k: usize, c: usize, hmax: usize, threads: usize) {
         grow(&mut self.nc, n * c);
         grow(&mut self.ks, k * c);
         grow(&mut self.dxd, n * c);
@@ -115,7 +116,10 @@ impl<T: NnFloat> Scratch<T> {
         for d in &mut self.dh {
             grow(d, n * hmax.max(c));
         }
-        grow(&mut self.work, crate::dense::gemm_req());
+        let w = crate::dense::gemm_req() * threads.max(1);
+        if self.work.len() != w {
+            self.work.resize(w, T::ZERO);
+        }
     }
 }
 

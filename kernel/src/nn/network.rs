@@ -205,6 +205,7 @@ pub enum Mode {
 #[derive(Clone, Debug, Default)]
 pub struct Tape<T> {
     n: usize,
+    threads: usize,
     mode: Option<Mode>,
     blocks: Vec<BlockTape<T>>,
     /// Output of the last block (input of `last_lin`), `n × C`.
@@ -219,11 +220,21 @@ impl<T: NnFloat> Tape<T> {
     pub fn new() -> Self {
         Tape {
             n: 0,
+            threads: 1,
             mode: None,
             blocks: Vec::new(),
             x_final: Vec::new(),
             scratch: Scratch::default(),
             dx: [Vec::new(), Vec::new()],
+        }
+    }
+
+    /// A tape whose dense products use `threads` threads (with the `parallel` feature; use
+    /// 1 when several shapes already run in parallel, as in training).
+    pub fn with_threads(threads: usize) -> Self {
+        Tape {
+            threads: threads.max(1),
+            ..Tape::new()
         }
     }
 
@@ -249,7 +260,7 @@ impl<T: NnFloat> Tape<T> {
             b.prepare(n, k, c, &cfg.mlp_hidden, train);
         }
         let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c);
-        self.scratch.prepare(n, k, c, hmax);
+        self.scratch.prepare(n, k, c, hmax, self.threads);
         let [d0, d1] = &mut self.dx;
         for v in [&mut self.x_final, d0, d1] {
             if v.len() < n * c {
