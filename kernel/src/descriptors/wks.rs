@@ -134,7 +134,10 @@ mod tests {
         let evals = [0.0625, 6.25, 6.875];
         let mut evecs = [1.25, 1.3125, 0.0, 1.375, 1.4375, 0.5];
         let p = WksParams::default();
-        assert!(wks(&evals, &evecs, 2, &p).unwrap().iter().all(|v| v.is_finite()));
+        assert!(wks(&evals, &evecs, 2, &p)
+            .unwrap()
+            .iter()
+            .all(|v| v.is_finite()));
         evecs[5] = 1e300;
         let r = wks(&evals, &evecs, 2, &p);
         assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
