@@ -345,12 +345,32 @@ async function mainChecks() {
         for (let i = 0; i < bench; i++) results.faust.native.runs.push(nativeMatch(fa, fb, path.join(TMP, 'faust-native.txt')).seconds);
         check('FAUST pair: browser map = native duofm match', c.fraction >= MIN_IDENTICAL_FRACTION,
           `${c.same}/${c.n} identical (${(100 * c.fraction).toFixed(2)} %)`);
+        // The coloured target: the page's download against `duofm match --color-out`.
+        const natPly = path.join(TMP, 'faust-native.ply');
+        const q = spawnSync(DUOFM_BIN, ['match', fa, fb, '--out', path.join(TMP, 'x.txt'), '--color-out', natPly], { encoding: 'utf8' });
+        const [dl3] = await Promise.all([page.waitForEvent('download'), page.click('#download-ply')]);
+        const same = q.status === 0 && Buffer.compare(fs.readFileSync(await dl3.path()), fs.readFileSync(natPly)) === 0;
+        check('FAUST pair: coloured PLY = duofm match --color-out', same, same ? 'byte-identical' : q.stderr);
       } else {
         skip('FAUST pair: browser map = native duofm match', `no native duofm at ${DUOFM_BIN}`);
       }
     }
   } else {
     skip('upload and match a FAUST pair', `no ${fa} (set DUOFM_DATA)`);
+  }
+
+  // ---------- 5b. progress and cancellation ----------
+  if (fs.existsSync(fa) && fs.existsSync(fb)) {
+    await page.click('#match');
+    await page.waitForFunction(() => /eigenpairs/.test(document.getElementById('stage').textContent), null, { timeout: 30000 });
+    const prog = await page.evaluate(() => [document.getElementById('stage').textContent, document.getElementById('progress').value]);
+    await page.click('#cancel');
+    s = await waitState(page, ['ready', 'done', 'error'], 30000);
+    check('progress shows the stage; Cancel stops a running match', s === 'ready' && (await result(page)) === null,
+      `stage "${prog[0]}", progress ${prog[1].toFixed(2)}, then state ${s}`);
+    await page.click('#match');
+    s = await waitState(page, ['done', 'error'], 180000);
+    check('a match after Cancel works', s === 'done' && (await result(page)).map.length === 5000, s);
   }
 
   // ---------- 6. a broken file ----------
