@@ -8,8 +8,10 @@
 # built here if missing. Screenshots and results.json go to $WEB_ARTEFACTS
 # (default tests/web/artefacts, git-ignored).
 #
-# About 4–8 minutes on a fresh 2-core machine (wasm-bindgen-cli install ~2–3 min, wasm
-# build ~1–2 min, tests ~2 min); seconds to a minute when the tools and builds are there.
+# Time on a 2-core machine: about 3.5 minutes when the tools and the dependencies' builds
+# are there (of which ~2 min is the 50k-vertex test: WEB_SKIP_BIG=1 skips it); a fresh
+# machine adds apt (~0.5 min), the wasm-bindgen-cli install (~2–3 min) and the first wasm
+# builds (~2–3 min).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 ROOT=$PWD
