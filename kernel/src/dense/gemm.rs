@@ -615,7 +615,7 @@ fn portable<T: Real>() -> Kernel<T> {
     }
 }
 
-#[allow(unreachable_code)]
+#[allow(unreachable_code, clippy::vec_init_then_push)]
 fn f32_kernels() -> alloc::vec::Vec<Kernel<f32>> {
     let mut v = alloc::vec::Vec::new();
     #[cfg(target_arch = "x86_64")]
