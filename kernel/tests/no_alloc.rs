@@ -12,26 +12,43 @@ use duofm_kernel::scalar::Scalar;
 use duofm_kernel::sparse::{Csr, LdltSymbolic};
 use duofm_kernel::Complex64;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static COUNT: AtomicUsize = AtomicUsize::new(0);
-static ARMED: AtomicBool = AtomicBool::new(false);
+
+// Per thread, so tests running in parallel do not count each other's allocations.
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if ARMED.with(|a| a.get()) {
+        COUNT.with(|c| c.set(c.get() + 1));
+    }
+}
+
+fn arm() {
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
+}
+
+/// Disarms and returns the number of allocations since [`arm`].
+fn disarm() -> usize {
+    ARMED.with(|a| a.set(false));
+    COUNT.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
+        count();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, s: usize) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
+        count();
         unsafe { System.realloc(p, l, s) }
     }
 }
@@ -59,8 +76,7 @@ fn run<T: Scalar<Real = f64>>(
     let mut rwork = vec![0.0; nr];
     let mut theta = vec![0.0; k];
     let mut vecs = vec![T::ZERO; n * k];
-    COUNT.store(0, Ordering::SeqCst);
-    ARMED.store(true, Ordering::SeqCst);
+    arm();
     let info = lanczos_largest(
         &op,
         mass,
@@ -72,13 +88,9 @@ fn run<T: Scalar<Real = f64>>(
         &mut rwork,
         &[],
     );
-    ARMED.store(false, Ordering::SeqCst);
+    let allocations = disarm();
     let info = info.unwrap();
-    assert_eq!(
-        COUNT.load(Ordering::SeqCst),
-        0,
-        "allocations inside the Lanczos iteration"
-    );
+    assert_eq!(allocations, 0, "allocations inside the Lanczos iteration");
     if restarts_expected {
         assert!(
             info.restarts > 0,
@@ -124,8 +136,7 @@ fn diffusionnet_forward_backward_and_adam_do_not_allocate_after_warm_up() {
     let mut adam = Adam::new(net.layout.total);
     for step in 0..3u64 {
         if step == 1 {
-            COUNT.store(0, Ordering::SeqCst);
-            ARMED.store(true, Ordering::SeqCst);
+            arm();
         }
         net.forward(&s, &x, Mode::Train { seed: step }, &mut tape, &mut out)
             .unwrap();
@@ -134,6 +145,5 @@ fn diffusionnet_forward_backward_and_adam_do_not_allocate_after_warm_up() {
         adam.step(&mut net.params, &grads).unwrap();
         net.clamp_times();
     }
-    ARMED.store(false, Ordering::SeqCst);
-    assert_eq!(COUNT.load(Ordering::SeqCst), 0, "allocations after warm-up");
+    assert_eq!(disarm(), 0, "allocations after warm-up");
 }
