@@ -136,18 +136,7 @@ fn save_checkpoint(
         ("seed", meta_seed.as_str()),
         ("shapes", meta_n.as_str()),
     ];
-    let mut list: Vec<(&str, &[usize], &[f32])> = net
-        .layout
-        .tensors
-        .iter()
-        .map(|t| {
-            (
-                t.name.as_str(),
-                t.shape.as_slice(),
-                &net.params[t.offset..t.offset + t.len()],
-            )
-        })
-        .collect();
+    let mut list = net.named_tensors();
     let len = [net.layout.total];
     list.push(("adam.m", &len, &tr.adam.m));
     list.push(("adam.v", &len, &tr.adam.v));

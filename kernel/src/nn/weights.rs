@@ -11,10 +11,10 @@ use crate::io::safetensors::{read_safetensors, write_safetensors};
 use crate::nn::network::{DiffusionNet, Layout, NetConfig};
 
 impl DiffusionNet<f32> {
-    /// Serialises the parameters (and `metadata`) as safetensors.
-    pub fn to_safetensors(&self, metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
-        let list: Vec<(&str, &[usize], &[f32])> = self
-            .layout
+    /// Every parameter tensor as (PyTorch name, shape, values), in storage order — what
+    /// [`write_safetensors`] takes (a checkpoint appends its optimiser state to it).
+    pub fn named_tensors(&self) -> Vec<(&str, &[usize], &[f32])> {
+        self.layout
             .tensors
             .iter()
             .map(|t| {
@@ -24,8 +24,12 @@ impl DiffusionNet<f32> {
                     &self.params[t.offset..t.offset + t.len()],
                 )
             })
-            .collect();
-        write_safetensors(&list, metadata)
+            .collect()
+    }
+
+    /// Serialises the parameters (and `metadata`) as safetensors.
+    pub fn to_safetensors(&self, metadata: &[(&str, &str)]) -> Result<Vec<u8>> {
+        write_safetensors(&self.named_tensors(), metadata)
     }
 
     /// Loads a network from safetensors; the configuration comes from the shapes
