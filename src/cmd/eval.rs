@@ -35,7 +35,15 @@ fn read_vts(
     let Ok(bytes) = std::fs::read(&path) else {
         return Ok(None);
     };
+    // `vertex_map[c]` is the file index of cleaned vertex `c`; a cache file edited by hand
+    // may hold anything, so check it before indexing with it.
     let map = &p.data.vertex_map;
+    if map.iter().any(|&v| v < 0 || v > u32::MAX as i64) {
+        return Err(format!(
+            "{}: the precomputation's vertex_map holds an invalid index (delete the cache entry)",
+            path.display()
+        ));
+    }
     let nfile = if map.is_empty() {
         p.data.n()
     } else {
