@@ -395,3 +395,82 @@ fn hostile_files_never_crash_match() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `eval` on a cache whose entries were edited to hold an out-of-range `vertex_map` (it
+/// used to index with them and panic): the damaged entries are recomputed, and the scores
+/// equal those of the first run.
+#[test]
+fn damaged_cache_entries_are_recomputed_by_eval() {
+    use duofm_kernel::io::npy::{NpyArray, NpyData};
+    use duofm_kernel::io::npz::{read_npz, NpzWriter};
+    let dir = tmpdir().join("eval-cache");
+    let (shapes, corres, cache) = (dir.join("shapes"), dir.join("corres"), dir.join("cache"));
+    for d in [&shapes, &corres] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    // Two grids, each with an unreferenced first vertex, so that the clean-up renumbers
+    // and `vertex_map` is not the identity.
+    for (name, sc) in [("a", 0.1), ("b", 0.12)] {
+        let (mut v, f) = grid(12, sc);
+        v.insert(0, [9.0, 9.0, 9.0]);
+        let f: Vec<[usize; 3]> = f.iter().map(|t| t.map(|i| i + 1)).collect();
+        std::fs::write(shapes.join(format!("{name}.off")), off(&v, &f)).unwrap();
+        std::fs::write(corres.join(format!("{name}.vts")), "2\n14\n50\n100\n144\n").unwrap();
+    }
+    let args = [
+        "eval",
+        "--shapes",
+        s(&shapes),
+        "--corres",
+        s(&corres),
+        "--json",
+        "--cache",
+        s(&cache),
+    ];
+    let run = || {
+        let o = Command::new(env!("CARGO_BIN_EXE_duofm"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        o.stdout
+    };
+    let first = run();
+    let entries: Vec<PathBuf> = std::fs::read_dir(&cache)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "npz"))
+        .collect();
+    assert_eq!(entries.len(), 2);
+    for (i, p) in entries.iter().enumerate() {
+        let arrays = read_npz(&std::fs::read(p).unwrap()).unwrap();
+        let mut w = NpzWriter::new();
+        for (name, a) in &arrays {
+            if name == "vertex_map" {
+                let mut m = a.to_i64().unwrap();
+                m[3] = if i == 0 { -1 } else { 1 << 40 };
+                w.add(
+                    name,
+                    &NpyArray::new(a.shape.clone(), NpyData::I64(m)).unwrap(),
+                )
+                .unwrap();
+            } else {
+                w.add(name, a).unwrap();
+            }
+        }
+        std::fs::write(p, w.finish()).unwrap();
+    }
+    let second = run();
+    let score = |b: &[u8]| -> serde_json::Value {
+        let v: serde_json::Value = serde_json::from_slice(b).unwrap();
+        v["mean_error_x100"].clone()
+    };
+    assert_eq!(score(&first), score(&second));
+    assert!(score(&first).as_f64().unwrap().is_finite());
+    let _ = std::fs::remove_dir_all(&dir);
+}

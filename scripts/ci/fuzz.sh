@@ -45,6 +45,15 @@ for t in "${targets[@]}"; do
     grep -E '^(Done|stat::number_of_executed_units)' "$OUT/$t.log" | tail -2 || true
   else
     echo "!! $t FAILED; input(s): $(ls "$art" 2>/dev/null | tr '\n' ' ')"
+    # The panic message, and each failing input in base64 (a CI log is often all that is
+    # left of the machine): save it as fuzz/regressions/$t/NAME with `base64 -d`.
+    grep -A3 -m3 'panicked at' "$OUT/$t.log" || true
+    for f in "$art"*; do
+      [ -f "$f" ] && [ "$(stat -c %s "$f")" -le 65536 ] || continue
+      echo "-- $(basename "$f") (base64):"
+      base64 -w 0 "$f"
+      echo
+    done
     tail -40 "$OUT/$t.log"
     failed+=("$t")
   fi

@@ -31,11 +31,34 @@ pub fn sym_eig(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<
             what: "matrix given to sym_eig",
         });
     }
+    // Scale by a power of two that brings the largest entry into [0.5, 1) (exact, so a
+    // matrix of moderate size gives bit-identical results): without it the squares formed
+    // by the reduction underflow for entries below ~1e-154 and overflow above ~1e154, and
+    // the eigenvalues come out wrong (LAPACK's `dsyev` scales for the same reason).
+    let amax = a[..n * n].iter().fold(0.0f64, |m, x| m.max(libm::fabs(*x)));
+    if amax == 0.0 {
+        d[..n].fill(0.0);
+        for i in 0..n {
+            for j in 0..n {
+                a[at(i, j, n)] = if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        return Ok(());
+    }
+    let (_, exp) = libm::frexp(amax);
+    if exp != 0 {
+        a[..n * n]
+            .iter_mut()
+            .for_each(|x| *x = libm::ldexp(*x, -exp));
+    }
     tred2(a, n, d, e);
     // QL works on eigenvector columns: transpose so that each column is contiguous.
     transpose_square(a, n);
     tql2(a, n, d, e)?;
     transpose_square(a, n);
+    if exp != 0 {
+        d[..n].iter_mut().for_each(|x| *x = libm::ldexp(*x, exp));
+    }
     Ok(())
 }
 
@@ -302,6 +325,41 @@ mod tests {
                 }
             }
         }
+        // Extreme scales: the same eigenvalues, scaled (the squares of entries near 1e-190
+        // or 1e190 underflow or overflow unless the routine rescales).
+        let n = 8;
+        let mut base = alloc::vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..=i {
+                let x = ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 20.0 } else { 0.0 };
+                base[i * n + j] = x;
+                base[j * n + i] = x;
+            }
+        }
+        let mut d0 = alloc::vec![0.0; n];
+        let mut e = alloc::vec![0.0; n];
+        sym_eig(&mut base.clone(), n, &mut d0, &mut e).unwrap();
+        for scale in [1e-190, 1e-300, 1e190, 1e300] {
+            let mut v: Vec<f64> = base.iter().map(|x| x * scale).collect();
+            let mut d = alloc::vec![0.0; n];
+            sym_eig(&mut v, n, &mut d, &mut e).unwrap();
+            for i in 0..n {
+                let rel = (d[i] / scale - d0[i]).abs() / d0[n - 1].abs();
+                assert!(
+                    rel < 1e-13,
+                    "scale {scale:e}: {} vs {}",
+                    d[i] / scale,
+                    d0[i]
+                );
+            }
+        }
+        let mut z = alloc::vec![0.0; 9];
+        let mut d = alloc::vec![1.0; 3];
+        sym_eig(&mut z, 3, &mut d, &mut e).unwrap();
+        assert_eq!(
+            (d.as_slice(), z[0], z[4], z[1]),
+            (&[0.0; 3][..], 1.0, 1.0, 0.0)
+        );
         // Identity (fully degenerate) and diagonal.
         let n = 5;
         let mut v = alloc::vec![0.0; n * n];

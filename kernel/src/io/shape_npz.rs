@@ -19,8 +19,8 @@ pub struct ShapeData {
     pub vertices: Vec<[f64; 3]>,
     /// Triangles.
     pub faces: Vec<[usize; 3]>,
-    /// For each input-file vertex, its index after clean-up (`-1` if removed); empty if
-    /// the file has none.
+    /// For each vertex after clean-up, its index in the input file (length `n`, every
+    /// entry in `[0, 2³²)`); empty if the archive has none.
     pub vertex_map: Vec<i64>,
     /// Laplacian eigenvalues (`k`).
     pub evals: Vec<f64>,
@@ -147,12 +147,20 @@ impl ShapeData {
         } else {
             Some(csr_c128(&a, "gradC")?)
         };
+        let vertex_map = get(&a, "vertex_map")
+            .and_then(|x| x.to_i64())
+            .unwrap_or_default();
+        if !vertex_map.is_empty()
+            && (vertex_map.len() != n || vertex_map.iter().any(|&v| !(0..1 << 32).contains(&v)))
+        {
+            return Err(Error::InvalidParameter {
+                what: "vertex_map in the .npz is malformed (length n, entries in [0, 2^32))",
+            });
+        }
         Ok(ShapeData {
             vertices,
             faces,
-            vertex_map: get(&a, "vertex_map")
-                .and_then(|x| x.to_i64())
-                .unwrap_or_default(),
+            vertex_map,
             evals,
             evecs,
             mass,
@@ -170,5 +178,83 @@ impl ShapeData {
     /// Number of vertices.
     pub fn n(&self) -> usize {
         self.vertices.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::npy::NpyData;
+    use crate::io::npz::NpzWriter;
+    use alloc::vec;
+
+    /// A one-triangle archive with the given `vertex_map` and gradients that are zero.
+    fn archive(vertex_map: Vec<i64>) -> Vec<u8> {
+        let mut w = NpzWriter::new();
+        let arr = |shape: Vec<usize>, data: NpyData| NpyArray::new(shape, data).unwrap();
+        w.add(
+            "vertices",
+            &arr(
+                vec![3, 3],
+                NpyData::F64(vec![0., 0., 0., 1., 0., 0., 0., 1., 0.]),
+            ),
+        )
+        .unwrap();
+        w.add("faces", &arr(vec![1, 3], NpyData::I64(vec![0, 1, 2])))
+            .unwrap();
+        w.add("evals", &arr(vec![1], NpyData::F64(vec![0.0])))
+            .unwrap();
+        w.add("evecs", &arr(vec![3, 1], NpyData::F64(vec![1.0; 3])))
+            .unwrap();
+        w.add("mass", &arr(vec![3], NpyData::F64(vec![1.0; 3])))
+            .unwrap();
+        for g in ["gradX", "gradY"] {
+            w.add(
+                &alloc::format!("{g}_shape"),
+                &arr(vec![2], NpyData::I64(vec![3, 3])),
+            )
+            .unwrap();
+            w.add(
+                &alloc::format!("{g}_indptr"),
+                &arr(vec![4], NpyData::I64(vec![0; 4])),
+            )
+            .unwrap();
+            w.add(
+                &alloc::format!("{g}_indices"),
+                &arr(vec![0], NpyData::I64(vec![])),
+            )
+            .unwrap();
+            w.add(
+                &alloc::format!("{g}_data"),
+                &arr(vec![0], NpyData::F64(vec![])),
+            )
+            .unwrap();
+        }
+        let len = vertex_map.len();
+        w.add("vertex_map", &arr(vec![len], NpyData::I64(vertex_map)))
+            .unwrap();
+        w.finish()
+    }
+
+    #[test]
+    fn vertex_map_is_checked() {
+        let d = ShapeData::from_npz(&archive(vec![0, 2, 5])).unwrap();
+        assert_eq!((d.n(), d.vertex_map.as_slice()), (3, &[0i64, 2, 5][..]));
+        assert!(ShapeData::from_npz(&archive(vec![]))
+            .unwrap()
+            .vertex_map
+            .is_empty());
+        // Negative, beyond 2^32, or not one entry per vertex: an error, not a later panic.
+        for bad in [
+            vec![0, -1, 2],
+            vec![0, 1, 1 << 32],
+            vec![0, 1],
+            vec![0, 1, 2, 3],
+        ] {
+            assert!(
+                ShapeData::from_npz(&archive(bad.clone())).is_err(),
+                "{bad:?}"
+            );
+        }
     }
 }
