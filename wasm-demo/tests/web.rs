@@ -41,6 +41,38 @@ fn gemm_uses_simd128() {
     assert_eq!(duofm_wasm_demo::gemm_isa(), "wasm-simd128");
 }
 
+/// The `f64` GEMM (Lanczos restarts) with the browser's best kernel against a naive product.
+#[wasm_bindgen_test]
+fn gemm_f64_matches_naive() {
+    use duofm_kernel::dense::gemm::{gemm, gemm_req, GemmScalar, MatMut, MatRef};
+    #[cfg(target_feature = "simd128")]
+    assert_eq!(f64::best_kernel().isa, "wasm-simd128");
+    let (m, k, n) = (37usize, 300usize, 45usize);
+    let a: Vec<f64> = (0..m * k)
+        .map(|i| ((i * 7) % 13) as f64 / 7.0 - 0.9)
+        .collect();
+    let b: Vec<f64> = (0..k * n)
+        .map(|i| ((i * 5) % 11) as f64 / 5.0 - 1.1)
+        .collect();
+    let mut c = vec![f64::NAN; m * n];
+    let mut work = vec![0.0; gemm_req()];
+    gemm(
+        1.0,
+        MatRef::row_major(&a, m, k).unwrap(),
+        MatRef::row_major(&b, n, k).unwrap().t(),
+        0.0,
+        MatMut::row_major(&mut c, m, n).unwrap(),
+        &mut work,
+    )
+    .unwrap();
+    for i in 0..m {
+        for j in 0..n {
+            let want: f64 = (0..k).map(|p| a[i * k + p] * b[j * k + p]).sum();
+            assert!((c[i * n + j] - want).abs() < 1e-11, "({i},{j})");
+        }
+    }
+}
+
 #[wasm_bindgen_test]
 fn parses_the_default_pair_with_stats() {
     for which in [0, 1] {

@@ -14,7 +14,9 @@
 //! - x86-64 AVX-512F: `12 × 32` (24 zmm accumulators, FMA with broadcast operands);
 //! - x86-64 AVX2 + FMA: `6 × 16` (12 ymm accumulators);
 //! - wasm32 `simd128`: `6 × 8` (multiply-add on `f32x4`);
-//! - portable: `4 × 4` in plain Rust (also the `f64` path, used for gradient checks).
+//! - portable: `4 × 4` in plain Rust.
+//!
+//! and for `f64`: AVX-512F `12 × 16`, AVX2 + FMA `6 × 8`, `simd128` `6 × 4`, portable `4 × 4`.
 //!
 //! With the `std` feature the x86-64 kernel is chosen at run time from the CPU's features;
 //! without it, from the compile-time target features. The routine allocates nothing: the
@@ -558,6 +560,86 @@ mod x86 {
             }
         }
     }
+
+    /// AVX-512F `12 × 16` kernel for `f64`.
+    ///
+    /// # Safety
+    /// See [`super::MicroKernel`]; the CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn kernel_avx512_f64(
+        kc: usize,
+        a: *const f64,
+        rsa: usize,
+        csa: usize,
+        b: *const f64,
+        acc: *mut f64,
+    ) {
+        const MR: usize = 12;
+        let mut c0 = [_mm512_setzero_pd(); MR];
+        let mut c1 = [_mm512_setzero_pd(); MR];
+        let (mut a, mut b) = (a, b);
+        for _ in 0..kc {
+            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·16 of `b`.
+            unsafe {
+                let b0 = _mm512_loadu_pd(b);
+                let b1 = _mm512_loadu_pd(b.add(8));
+                for i in 0..MR {
+                    let ai = _mm512_set1_pd(*a.add(i * rsa));
+                    c0[i] = _mm512_fmadd_pd(ai, b0, c0[i]);
+                    c1[i] = _mm512_fmadd_pd(ai, b1, c1[i]);
+                }
+                a = a.wrapping_add(csa);
+                b = b.add(16);
+            }
+        }
+        for i in 0..MR {
+            // SAFETY: acc holds 12·16 elements.
+            unsafe {
+                _mm512_storeu_pd(acc.add(i * 16), c0[i]);
+                _mm512_storeu_pd(acc.add(i * 16 + 8), c1[i]);
+            }
+        }
+    }
+
+    /// AVX2 + FMA `6 × 8` kernel for `f64`.
+    ///
+    /// # Safety
+    /// See [`super::MicroKernel`]; the CPU must support AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub unsafe fn kernel_avx2_f64(
+        kc: usize,
+        a: *const f64,
+        rsa: usize,
+        csa: usize,
+        b: *const f64,
+        acc: *mut f64,
+    ) {
+        const MR: usize = 6;
+        let mut c0 = [_mm256_setzero_pd(); MR];
+        let mut c1 = [_mm256_setzero_pd(); MR];
+        let (mut a, mut b) = (a, b);
+        for _ in 0..kc {
+            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·8 of `b`.
+            unsafe {
+                let b0 = _mm256_loadu_pd(b);
+                let b1 = _mm256_loadu_pd(b.add(4));
+                for i in 0..MR {
+                    let ai = _mm256_set1_pd(*a.add(i * rsa));
+                    c0[i] = _mm256_fmadd_pd(ai, b0, c0[i]);
+                    c1[i] = _mm256_fmadd_pd(ai, b1, c1[i]);
+                }
+                a = a.wrapping_add(csa);
+                b = b.add(8);
+            }
+        }
+        for i in 0..MR {
+            // SAFETY: acc holds 6·8 elements.
+            unsafe {
+                _mm256_storeu_pd(acc.add(i * 8), c0[i]);
+                _mm256_storeu_pd(acc.add(i * 8 + 4), c1[i]);
+            }
+        }
+    }
 }
 
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
@@ -601,6 +683,45 @@ mod wasm {
             unsafe {
                 v128_store(acc.add(i * 8) as *mut v128, c0[i]);
                 v128_store(acc.add(i * 8 + 4) as *mut v128, c1[i]);
+            }
+        }
+    }
+
+    /// wasm `simd128` `6 × 4` kernel for `f64`.
+    ///
+    /// # Safety
+    /// See [`super::MicroKernel`].
+    pub unsafe fn kernel_simd128_f64(
+        kc: usize,
+        a: *const f64,
+        rsa: usize,
+        csa: usize,
+        b: *const f64,
+        acc: *mut f64,
+    ) {
+        const MR: usize = 6;
+        let mut c0 = [f64x2_splat(0.0); MR];
+        let mut c1 = [f64x2_splat(0.0); MR];
+        let (mut a, mut b) = (a, b);
+        for _ in 0..kc {
+            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·4 of `b`.
+            unsafe {
+                let b0 = v128_load(b as *const v128);
+                let b1 = v128_load(b.add(2) as *const v128);
+                for i in 0..MR {
+                    let ai = f64x2_splat(*a.add(i * rsa));
+                    c0[i] = f64x2_add(c0[i], f64x2_mul(ai, b0));
+                    c1[i] = f64x2_add(c1[i], f64x2_mul(ai, b1));
+                }
+                a = a.wrapping_add(csa);
+                b = b.add(4);
+            }
+        }
+        for i in 0..MR {
+            // SAFETY: acc holds 6·4 elements.
+            unsafe {
+                v128_store(acc.add(i * 4) as *mut v128, c0[i]);
+                v128_store(acc.add(i * 4 + 2) as *mut v128, c1[i]);
             }
         }
     }
@@ -690,13 +811,75 @@ impl GemmScalar for f32 {
     }
 }
 
+#[allow(unreachable_code, clippy::vec_init_then_push)]
+fn f64_kernels() -> alloc::vec::Vec<Kernel<f64>> {
+    let mut v = alloc::vec::Vec::new();
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[cfg(feature = "std")]
+        let (avx512, avx2) = (
+            std::is_x86_feature_detected!("avx512f"),
+            std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"),
+        );
+        #[cfg(not(feature = "std"))]
+        let (avx512, avx2) = (
+            cfg!(target_feature = "avx512f"),
+            cfg!(all(target_feature = "avx2", target_feature = "fma")),
+        );
+        if avx512 {
+            v.push(Kernel {
+                mr: 12,
+                nr: 16,
+                f: x86::kernel_avx512_f64 as MicroKernel<f64>,
+                isa: "avx512f",
+            });
+        }
+        if avx2 {
+            v.push(Kernel {
+                mr: 6,
+                nr: 8,
+                f: x86::kernel_avx2_f64 as MicroKernel<f64>,
+                isa: "avx2+fma",
+            });
+        }
+    }
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    v.push(Kernel {
+        mr: 6,
+        nr: 4,
+        f: wasm::kernel_simd128_f64 as MicroKernel<f64>,
+        isa: "wasm-simd128",
+    });
+    v.push(portable());
+    v
+}
+
 impl GemmScalar for f64 {
     fn best_kernel() -> Kernel<f64> {
-        portable()
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                return Kernel {
+                    mr: 12,
+                    nr: 16,
+                    f: x86::kernel_avx512_f64 as MicroKernel<f64>,
+                    isa: "avx512f",
+                };
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                return Kernel {
+                    mr: 6,
+                    nr: 8,
+                    f: x86::kernel_avx2_f64 as MicroKernel<f64>,
+                    isa: "avx2+fma",
+                };
+            }
+        }
+        f64_kernels()[0]
     }
 
     fn available_kernels() -> alloc::vec::Vec<Kernel<f64>> {
-        alloc::vec![portable()]
+        f64_kernels()
     }
 }
 
@@ -786,7 +969,7 @@ mod tests {
     }
 
     #[test]
-    fn gemm_matches_naive_f64() {
+    fn gemm_matches_naive_f64_all_kernels() {
         check::<f64>(1e-14);
     }
 

@@ -51,22 +51,72 @@ pub fn sym_eig(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<
             .iter_mut()
             .for_each(|x| *x = libm::ldexp(*x, -exp));
     }
-    tred2(a, n, d, e);
-    // QL works on eigenvector columns: transpose so that each column is contiguous.
-    transpose_square(a, n);
-    tql2(a, n, d, e)?;
-    transpose_square(a, n);
+    reduce_and_iterate(a, n, d, e)?;
     if exp != 0 {
         d[..n].iter_mut().for_each(|x| *x = libm::ldexp(*x, exp));
     }
     Ok(())
 }
 
-#[inline]
-fn at(i: usize, j: usize, n: usize) -> usize {
-    i * n + j
+/// Householder reduction, then QL on the eigenvector columns (transposed so that each
+/// column is contiguous). The rotations and reflections are long vector loops: on x86-64
+/// with `std` they are compiled for AVX-512F or AVX2 as well and the CPU picks (the same
+/// operations in the same order, so the results do not depend on the choice).
+fn reduce_and_iterate(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked at run time).
+            return unsafe { reduce_and_iterate_avx512(a, n, d, e) };
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked at run time).
+            return unsafe { reduce_and_iterate_avx2(a, n, d, e) };
+        }
+    }
+    reduce_and_iterate_impl(a, n, d, e)
 }
 
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx512f")]
+unsafe fn reduce_and_iterate_avx512(
+    a: &mut [f64],
+    n: usize,
+    d: &mut [f64],
+    e: &mut [f64],
+) -> Result<()> {
+    reduce_and_iterate_impl(a, n, d, e)
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+unsafe fn reduce_and_iterate_avx2(
+    a: &mut [f64],
+    n: usize,
+    d: &mut [f64],
+    e: &mut [f64],
+) -> Result<()> {
+    reduce_and_iterate_impl(a, n, d, e)
+}
+
+#[inline(always)]
+fn reduce_and_iterate_impl(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
+    // `tred2` indexes column-major (its inner loops then run along memory; for the
+    // symmetric input that is the same matrix) and so leaves `Vᵀ` in row-major order,
+    // which is the layout `tql2` works on.
+    tred2(a, n, d, e);
+    tql2(a, n, d, e)?;
+    transpose_square(a, n);
+    Ok(())
+}
+
+/// Column-major index of `(i, j)` (EISPACK's Fortran layout).
+#[inline(always)]
+fn at(i: usize, j: usize, n: usize) -> usize {
+    j * n + i
+}
+
+#[inline(always)]
 fn tred2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) {
     for j in 0..n {
         d[j] = v[at(n - 1, j, n)];
@@ -161,6 +211,7 @@ fn tred2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) {
     e[0] = 0.0;
 }
 
+#[inline(always)]
 fn transpose_square(a: &mut [f64], n: usize) {
     for i in 0..n {
         for j in i + 1..n {
@@ -169,8 +220,21 @@ fn transpose_square(a: &mut [f64], n: usize) {
     }
 }
 
+/// `√(x² + y²)`: directly where the squares can neither overflow nor underflow (within
+/// an ulp or so; the QL sweep is a serial chain of these), else with `libm::hypot`.
+#[inline(always)]
+fn hypot(x: f64, y: f64) -> f64 {
+    let m = libm::fabs(x).max(libm::fabs(y));
+    if m > 1e-150 && m < 1e150 {
+        libm::sqrt(x * x + y * y)
+    } else {
+        libm::hypot(x, y)
+    }
+}
+
 /// Implicit QL on the tridiagonal `(d, e)`, accumulating into `vt`, which holds the
 /// eigenvector matrix transposed (row `i` of `vt` is column `i` of `V`).
+#[inline(always)]
 fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
     for i in 1..n {
         e[i - 1] = e[i];
@@ -204,7 +268,7 @@ fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
                 }
                 let g = d[l];
                 let mut p = (d[l + 1] - g) / (2.0 * e[l]);
-                let mut r = libm::hypot(p, 1.0);
+                let mut r = hypot(p, 1.0);
                 if p < 0.0 {
                     r = -r;
                 }
@@ -229,7 +293,7 @@ fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
                     s2 = s;
                     let g = c * e[i];
                     h = c * p;
-                    r = libm::hypot(p, e[i]);
+                    r = hypot(p, e[i]);
                     e[i + 1] = s * r;
                     s = e[i] / r;
                     c = p / r;

@@ -6,12 +6,65 @@
 //!
 //! - [`project`]: `H = Vᴴ X` (`p × b`), `p` basis columns against `b` vectors;
 //! - [`subtract`]: `X ← X − V H`;
-//! - [`combine`]: `Y[:, q] = Σ_i V[:, i] · S[i, col_of(q)]` (Ritz vectors, restarts).
+//! - [`combine_gemm`]: `Y[:, q] = Σ_i V[:, i] · S[i, col_of(q)]` (Ritz vectors, restarts).
 //!
-//! Each basis column is read once per chunk and reused for all `b` (or four output)
-//! vectors, so memory traffic on `V` is one pass per call.
+//! In `project` and `subtract` each basis column is read once per chunk and reused for all
+//! `b` vectors, so memory traffic on `V` is one pass per call. `combine_gemm` is a packed
+//! matrix product ([`crate::dense::gemm`], with its AVX-512 / AVX2 / `simd128` `f64`
+//! micro-kernels): `Yᵀ = S_selᵀ Vᵀ` on a row chunk, complex `V` read as interleaved reals
+//! (`S` is real), so the thick restart's `V S` (`2 n m l` flops) runs at GEMM speed.
 
+use crate::dense::gemm::{gemm, MatMut, MatRef};
+use crate::error::Result;
 use crate::scalar::Scalar;
+
+/// Scalars of `x` as reals: `f64` itself, or a complex number's `(re, im)` pairs.
+fn reals<T: Scalar<Real = f64>>(x: &[T]) -> &[f64] {
+    let f = if T::COMPLEX { 2 } else { 1 };
+    // Every `Scalar` with `Real = f64` in this crate is `f64` or `Complex64` (`repr(C)`,
+    // two `f64`); the asserts keep that assumption checked.
+    assert!(
+        core::mem::size_of::<T>() == 8 * f && core::mem::align_of::<T>() == 8,
+        "scalar layout"
+    );
+    // SAFETY: T is f64 or a repr(C) pair of f64 (checked size and alignment above).
+    unsafe { core::slice::from_raw_parts(x.as_ptr() as *const f64, x.len() * f) }
+}
+
+fn reals_mut<T: Scalar<Real = f64>>(x: &mut [T]) -> &mut [f64] {
+    let f = if T::COMPLEX { 2 } else { 1 };
+    assert!(
+        core::mem::size_of::<T>() == 8 * f && core::mem::align_of::<T>() == 8,
+        "scalar layout"
+    );
+    // SAFETY: as in `reals`.
+    unsafe { core::slice::from_raw_parts_mut(x.as_mut_ptr() as *mut f64, x.len() * f) }
+}
+
+/// Rows `[r0, r1)` of `Y[:, q] = Σ_{i<m} V[:, i] · sel[q·m + i]` (`q < ncols`; `sel` is the
+/// chosen columns of `S`, transposed: `ncols × m` row-major), written to `out[q·out_ld ..]`
+/// (chunk-local rows). `work` holds [`crate::dense::gemm_req`] reals.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn combine_gemm<T: Scalar<Real = f64>>(
+    v: &[T],
+    n: usize,
+    m: usize,
+    sel: &[f64],
+    ncols: usize,
+    out: &mut [T],
+    out_ld: usize,
+    r0: usize,
+    r1: usize,
+    work: &mut [f64],
+) -> Result<()> {
+    let f = if T::COMPLEX { 2 } else { 1 };
+    let (vr, or) = (reals(v), reals_mut(out));
+    let rows = f * (r1 - r0);
+    let b = MatRef::new(&vr[f * r0..], m, rows, f * n, 1)?;
+    let a = MatRef::row_major(&sel[..ncols * m], ncols, m)?;
+    let c = MatMut::new(or, ncols, rows, f * out_ld)?;
+    gemm(1.0, a, b, 0.0, c, work)
+}
 
 /// Rows per chunk.
 pub(crate) const CHUNK: usize = 256;
@@ -84,61 +137,6 @@ fn subtract_impl<T: Scalar<Real = f64>>(
     }
 }
 
-/// `out[q*out_ld..]` (for the chunk) `= Σ_i V[i][chunk] · s[i*ld + col_of(q)]`, four outputs
-/// at a time so that each `V` chunk is read once per four.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn combine_impl<T: Scalar<Real = f64>, F: Fn(usize) -> usize>(
-    v: &[T],
-    n: usize,
-    m: usize,
-    s: &[f64],
-    ld: usize,
-    ncols: usize,
-    col_of: &F,
-    out: &mut [T],
-    out_ld: usize,
-    r0: usize,
-    r1: usize,
-) {
-    let rows = r1 - r0;
-    let mut q = 0;
-    while q < ncols {
-        let qn = (ncols - q).min(4);
-        for t in 0..qn {
-            out[(q + t) * out_ld..(q + t) * out_ld + rows].fill(T::ZERO);
-        }
-        for i in 0..m {
-            let vi = &v[i * n + r0..i * n + r1];
-            let mut c = [0.0f64; 4];
-            for t in 0..qn {
-                c[t] = s[i * ld + col_of(q + t)];
-            }
-            if qn == 4 {
-                let (o0, rest) = out[q * out_ld..].split_at_mut(out_ld);
-                let (o1, rest) = rest.split_at_mut(out_ld);
-                let (o2, rest) = rest.split_at_mut(out_ld);
-                let o3 = &mut rest[..rows];
-                for r in 0..rows {
-                    let x = vi[r];
-                    o0[r] += x.scale(c[0]);
-                    o1[r] += x.scale(c[1]);
-                    o2[r] += x.scale(c[2]);
-                    o3[r] += x.scale(c[3]);
-                }
-            } else {
-                for t in 0..qn {
-                    let o = &mut out[(q + t) * out_ld..(q + t) * out_ld + rows];
-                    for r in 0..rows {
-                        o[r] += vi[r].scale(c[t]);
-                    }
-                }
-            }
-        }
-        q += qn;
-    }
-}
-
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 mod avx2 {
     use super::*;
@@ -163,23 +161,6 @@ mod avx2 {
         x: &mut [T],
     ) {
         subtract_impl(v, n, p, h, b, x)
-    }
-    #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) unsafe fn combine<T: Scalar<Real = f64>, F: Fn(usize) -> usize>(
-        v: &[T],
-        n: usize,
-        m: usize,
-        s: &[f64],
-        ld: usize,
-        ncols: usize,
-        col_of: &F,
-        out: &mut [T],
-        out_ld: usize,
-        r0: usize,
-        r1: usize,
-    ) {
-        combine_impl(v, n, m, s, ld, ncols, col_of, out, out_ld, r0, r1)
     }
     pub(super) fn available() -> bool {
         std::is_x86_feature_detected!("avx2")
@@ -349,44 +330,6 @@ mod fma {
             r0 += len;
         }
     }
-
-    /// Chunk `[r0, r1)` of `out[q] = Σ_i V_i s[i*ld + col_of(q)]`.
-    #[target_feature(enable = "avx2,fma")]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) unsafe fn combine<F: Fn(usize) -> usize>(
-        v: &[f64],
-        n: usize,
-        m: usize,
-        s: &[f64],
-        ld: usize,
-        ncols: usize,
-        col_of: &F,
-        out: &mut [f64],
-        out_ld: usize,
-        r0: usize,
-        r1: usize,
-    ) {
-        let len = r1 - r0;
-        for q in 0..ncols {
-            out[q * out_ld..q * out_ld + len].fill(0.0);
-        }
-        let mut q0 = 0;
-        while q0 < ncols {
-            let ny = (ncols - q0).min(4);
-            let mut ys = [out.as_mut_ptr(); 4];
-            for t in 0..ny {
-                ys[t] = out[(q0 + t) * out_ld..].as_mut_ptr();
-            }
-            for i in 0..m {
-                let mut coef = [0.0; 4];
-                for t in 0..ny {
-                    coef[t] = s[i * ld + col_of(q0 + t)];
-                }
-                unsafe { axpy4(v[i * n + r0..].as_ptr(), ys, coef, ny, len) };
-            }
-            q0 += ny;
-        }
-    }
 }
 
 /// `h[i*b + c] = Σ_r conj(V[i][r]) · x[c][r]` for `i < p`.
@@ -439,37 +382,4 @@ pub(crate) fn subtract<T: Scalar<Real = f64>>(
         }
     }
     subtract_impl(v, n, p, h, b, x)
-}
-
-/// Chunk `[r0, r1)` of `Y[:, q] = Σ_{i<m} V[:, i] · s[i*ld + col_of(q)]`, written to
-/// `out[q*out_ld ..]` (chunk-local rows).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn combine<T: Scalar<Real = f64>, F: Fn(usize) -> usize>(
-    v: &[T],
-    n: usize,
-    m: usize,
-    s: &[f64],
-    ld: usize,
-    ncols: usize,
-    col_of: &F,
-    out: &mut [T],
-    out_ld: usize,
-    r0: usize,
-    r1: usize,
-) {
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    {
-        if fma::available() {
-            if let Some(vf) = as_f64(v) {
-                let of = as_f64_mut(out).expect("same scalar type as v");
-                // SAFETY: AVX2 and FMA are available (checked at run time).
-                return unsafe { fma::combine(vf, n, m, s, ld, ncols, col_of, of, out_ld, r0, r1) };
-            }
-        }
-        if avx2::available() {
-            // SAFETY: the CPU supports AVX2 (checked at run time).
-            return unsafe { avx2::combine(v, n, m, s, ld, ncols, col_of, out, out_ld, r0, r1) };
-        }
-    }
-    combine_impl(v, n, m, s, ld, ncols, col_of, out, out_ld, r0, r1)
 }

@@ -122,7 +122,8 @@ fn dims<T: Scalar>(n: usize, k: usize, p: &LanczosParams) -> Result<Dims> {
     Ok(Dims { n, m, b })
 }
 
-use super::kernels::{combine, project, subtract, CHUNK};
+use super::kernels::{combine_gemm, project, subtract, CHUNK};
+use crate::dense::gemm_req;
 
 /// Workspace `(scalars, reals)` needed by [`lanczos_largest`] for dimension `n`, `k`
 /// eigenpairs and an operator needing `op_work(b)` scalars.
@@ -139,7 +140,7 @@ pub fn lanczos_req<T: Scalar>(
         + (m + b).max(p.max_deflate) * b // H
         + CHUNK * m          // rotation scratch
         + op_work;
-    let reals = 2 * m * m + 4 * m + b * b + b;
+    let reals = 2 * m * m + 4 * m + b * b + b + gemm_req();
     Ok((scalars, reals))
 }
 
@@ -314,6 +315,17 @@ fn orthonormalize<T: Scalar<Real = f64>>(
     Ok(())
 }
 
+/// `sel[q·m + i] = s[i·m + order[q]]` for `q < ncols`: the wanted Ritz vectors'
+/// coefficient columns of `S`, transposed (`ncols × m`, row-major).
+fn select_columns(s: &[f64], m: usize, ncols: usize, order: &[f64], sel: &mut [f64]) {
+    for q in 0..ncols {
+        let col = order[q] as usize;
+        for i in 0..m {
+            sel[q * m + i] = s[i * m + col];
+        }
+    }
+}
+
 /// The `k` largest eigenvalues `θ` (descending by value, or by magnitude with
 /// [`Which::LargestMagnitude`], into `theta`) and `M`-orthonormal
 /// eigenvectors (column-major `n × k`, into `vecs`) of `op`, self-adjoint in the
@@ -374,7 +386,8 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     let (e, rr) = split(rr, m);
     let (res, rr) = split(rr, m);
     let (order, rr) = split(rr, m);
-    let (r, _) = split(rr, b * b + b);
+    let (r, rr) = split(rr, b * b + b);
+    let (gw, _) = split(rr, gemm_req());
 
     let mut rng = SplitMix(params.seed);
     let mut info = LanczosInfo {
@@ -476,22 +489,12 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
             for q in 0..k {
                 theta[q] = d[order[q] as usize];
             }
+            // Ritz vectors V S_sel; the chosen columns of S, transposed, go into T's space.
+            select_columns(s, m, k, order, t);
             let mut r0 = 0;
             while r0 < n {
                 let r1 = (r0 + CHUNK).min(n);
-                combine(
-                    v,
-                    n,
-                    m,
-                    s,
-                    m,
-                    k,
-                    &|q| order[q] as usize,
-                    &mut vecs[r0..],
-                    n,
-                    r0,
-                    r1,
-                );
+                combine_gemm(v, n, m, t, k, &mut vecs[r0..], n, r0, r1, gw)?;
                 r0 = r1;
             }
             info.restarts = restarts;
@@ -512,12 +515,14 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
         if l < 1 {
             l = if m % b == 0 { b } else { m % b };
         }
-        // V[:, 0..l] ← V[:, 0..m] · S[:, m-1 .. m-l] (row chunks, in place).
+        // V[:, 0..l] ← V[:, 0..m] · S_sel (row chunks, in place); T is rebuilt below, so
+        // its space holds S_selᵀ meanwhile.
+        select_columns(s, m, l, order, t);
         let mut r0 = 0;
         while r0 < n {
             let r1 = (r0 + CHUNK).min(n);
             let rows = r1 - r0;
-            combine(v, n, m, s, m, l, &|q| order[q] as usize, rot, rows, r0, r1);
+            combine_gemm(v, n, m, t, l, rot, rows, r0, r1, gw)?;
             for q in 0..l {
                 v[q * n + r0..q * n + r1].copy_from_slice(&rot[q * rows..(q + 1) * rows]);
             }
