@@ -332,6 +332,140 @@ mod fma {
     }
 }
 
+/// wasm `simd128` kernels for real `f64` blocks (two lanes; wasm has no fused multiply-add,
+/// so these are multiply-then-add).
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+mod simd128 {
+    use super::CHUNK;
+    use core::arch::wasm32::*;
+
+    /// `out[c] = Σ_r a[r]·x_c[r]` for up to 4 vectors `x_c` of length `len`.
+    ///
+    /// # Safety
+    /// `a` and each of the first `nx` pointers of `xs` must be readable for `len` values.
+    unsafe fn dot4(a: *const f64, xs: [*const f64; 4], nx: usize, len: usize, out: &mut [f64; 4]) {
+        unsafe {
+            let mut acc = [f64x2_splat(0.0); 8];
+            let mut r = 0;
+            while r + 4 <= len {
+                let a0 = v128_load(a.add(r) as *const v128);
+                let a1 = v128_load(a.add(r + 2) as *const v128);
+                for c in 0..4 {
+                    if c < nx {
+                        let x0 = v128_load(xs[c].add(r) as *const v128);
+                        let x1 = v128_load(xs[c].add(r + 2) as *const v128);
+                        acc[2 * c] = f64x2_add(acc[2 * c], f64x2_mul(a0, x0));
+                        acc[2 * c + 1] = f64x2_add(acc[2 * c + 1], f64x2_mul(a1, x1));
+                    }
+                }
+                r += 4;
+            }
+            for c in 0..nx {
+                let t = f64x2_add(acc[2 * c], acc[2 * c + 1]);
+                let mut s = f64x2_extract_lane::<0>(t) + f64x2_extract_lane::<1>(t);
+                for q in r..len {
+                    s += *a.add(q) * *xs[c].add(q);
+                }
+                out[c] = s;
+            }
+        }
+    }
+
+    /// `y_c[r] += coef[c]·a[r]` for up to 4 vectors `y_c` of length `len`.
+    ///
+    /// # Safety
+    /// `a` must be readable and the first `ny` pointers of `ys` writable for `len` values,
+    /// not overlapping `a`.
+    unsafe fn axpy4(a: *const f64, ys: [*mut f64; 4], coef: [f64; 4], ny: usize, len: usize) {
+        unsafe {
+            let k = [
+                f64x2_splat(coef[0]),
+                f64x2_splat(coef[1]),
+                f64x2_splat(coef[2]),
+                f64x2_splat(coef[3]),
+            ];
+            let mut r = 0;
+            while r + 2 <= len {
+                let av = v128_load(a.add(r) as *const v128);
+                for c in 0..4 {
+                    if c < ny {
+                        let p = ys[c].add(r) as *mut v128;
+                        v128_store(p, f64x2_add(v128_load(p), f64x2_mul(av, k[c])));
+                    }
+                }
+                r += 2;
+            }
+            for q in r..len {
+                for c in 0..ny {
+                    *ys[c].add(q) += coef[c] * *a.add(q);
+                }
+            }
+        }
+    }
+
+    /// `h[i*b + c] = V_iᵀ x_c`.
+    pub(super) fn project(v: &[f64], n: usize, p: usize, x: &[f64], b: usize, h: &mut [f64]) {
+        assert!(v.len() >= p * n && x.len() >= b * n && h.len() >= p * b);
+        h[..p * b].fill(0.0);
+        let mut r0 = 0;
+        while r0 < n {
+            let len = (n - r0).min(CHUNK);
+            for i in 0..p {
+                let a = v[i * n + r0..].as_ptr();
+                let mut c0 = 0;
+                while c0 < b {
+                    let nx = (b - c0).min(4);
+                    let mut xs = [x.as_ptr(); 4];
+                    for t in 0..nx {
+                        xs[t] = x[(c0 + t) * n + r0..].as_ptr();
+                    }
+                    let mut out = [0.0; 4];
+                    // SAFETY: every row range r0..r0+len of a column is inside its slice
+                    // (the lengths are checked above).
+                    unsafe { dot4(a, xs, nx, len, &mut out) };
+                    for t in 0..nx {
+                        h[i * b + c0 + t] += out[t];
+                    }
+                    c0 += nx;
+                }
+            }
+            r0 += len;
+        }
+    }
+
+    /// `x_c −= Σ_i V_i h[i*b + c]`.
+    pub(super) fn subtract(v: &[f64], n: usize, p: usize, h: &[f64], b: usize, x: &mut [f64]) {
+        assert!(v.len() >= p * n && x.len() >= b * n && h.len() >= p * b);
+        let mut r0 = 0;
+        while r0 < n {
+            let len = (n - r0).min(CHUNK);
+            for i in 0..p {
+                let a = v[i * n + r0..].as_ptr();
+                let mut c0 = 0;
+                while c0 < b {
+                    let ny = (b - c0).min(4);
+                    let mut ys = [x.as_mut_ptr(); 4];
+                    let mut coef = [0.0; 4];
+                    for t in 0..ny {
+                        ys[t] = x[(c0 + t) * n + r0..].as_mut_ptr();
+                        coef[t] = -h[i * b + c0 + t];
+                    }
+                    // SAFETY: as in `project`; `x` and `v` are distinct slices.
+                    unsafe { axpy4(a, ys, coef, ny, len) };
+                    c0 += ny;
+                }
+            }
+            r0 += len;
+        }
+    }
+}
+
+/// Reinterprets real-`f64` slices (wasm32).
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+fn real_f64<T: Scalar<Real = f64>>(x: &[T]) -> Option<&[f64]> {
+    (!T::COMPLEX).then(|| reals(x))
+}
+
 /// `h[i*b + c] = Σ_r conj(V[i][r]) · x[c][r]` for `i < p`.
 pub(crate) fn project<T: Scalar<Real = f64>>(
     v: &[T],
@@ -354,6 +488,10 @@ pub(crate) fn project<T: Scalar<Real = f64>>(
             // SAFETY: the CPU supports AVX2 (checked at run time).
             return unsafe { avx2::project(v, n, p, x, b, h) };
         }
+    }
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    if let (Some(vf), Some(xf)) = (real_f64(v), real_f64(x)) {
+        return simd128::project(vf, n, p, xf, b, reals_mut(h));
     }
     project_impl(v, n, p, x, b, h)
 }
@@ -380,6 +518,10 @@ pub(crate) fn subtract<T: Scalar<Real = f64>>(
             // SAFETY: the CPU supports AVX2 (checked at run time).
             return unsafe { avx2::subtract(v, n, p, h, b, x) };
         }
+    }
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    if let (Some(vf), Some(hf)) = (real_f64(v), real_f64(h)) {
+        return simd128::subtract(vf, n, p, hf, b, reals_mut(x));
     }
     subtract_impl(v, n, p, h, b, x)
 }

@@ -34,6 +34,23 @@ impl<T: Scalar> Ldlt<T> {
             let src = self.sym.perm[k] * b;
             z[k * b..(k + 1) * b].copy_from_slice(&x[src..src + b]);
         }
+        match b {
+            1 => self.substitute_fixed::<1>(z),
+            2 => self.substitute_fixed::<2>(z),
+            4 => self.substitute_fixed::<4>(z),
+            8 => self.substitute_fixed::<8>(z),
+            _ => self.substitute(z, b),
+        }
+        for k in 0..n {
+            let dst = self.sym.perm[k] * b;
+            x[dst..dst + b].copy_from_slice(&z[k * b..(k + 1) * b]);
+        }
+        Ok(())
+    }
+
+    /// `z ← (L D Lᴴ)⁻¹ z` in the permuted ordering, `b` interleaved right-hand sides.
+    fn substitute(&self, z: &mut [T], b: usize) {
+        let n = self.sym.n;
         let cp = &self.sym.col_ptr;
         // Forward: L z = x.
         for i in 0..n {
@@ -68,10 +85,43 @@ impl<T: Scalar> Ldlt<T> {
                 }
             }
         }
-        for k in 0..n {
-            let dst = self.sym.perm[k] * b;
-            x[dst..dst + b].copy_from_slice(&z[k * b..(k + 1) * b]);
+    }
+
+    /// [`Ldlt::substitute`] for a block size known at compile time: each row's `B` values
+    /// live in registers (the same operations in the same order, so the same results).
+    fn substitute_fixed<const B: usize>(&self, z: &mut [T]) {
+        let cp = &self.sym.col_ptr;
+        let (z, _) = z.as_chunks_mut::<B>();
+        let n = z.len();
+        // Forward: L z = x.
+        for i in 0..n {
+            let zi = z[i];
+            for p in cp[i]..cp[i + 1] {
+                let l = self.values[p];
+                let zr = &mut z[self.row_idx[p]];
+                for c in 0..B {
+                    zr[c] -= l * zi[c];
+                }
+            }
         }
-        Ok(())
+        // Diagonal.
+        for i in 0..n {
+            let inv = T::Real::ONE / self.d[i];
+            for c in 0..B {
+                z[i][c] = z[i][c].scale(inv);
+            }
+        }
+        // Backward: Lᴴ x = z.
+        for i in (0..n).rev() {
+            let mut zi = z[i];
+            for p in cp[i]..cp[i + 1] {
+                let l = self.values[p].conj();
+                let zr = z[self.row_idx[p]];
+                for c in 0..B {
+                    zi[c] -= l * zr[c];
+                }
+            }
+            z[i] = zi;
+        }
     }
 }
