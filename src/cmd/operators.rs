@@ -3,7 +3,7 @@
 
 use crate::load::load;
 use crate::npz_out::{csr, dense, ToNpy};
-use duofm_kernel::eigen::{generalized_smallest, SpectrumParams};
+use duofm_kernel::eigen::{generalized_smallest, EigenPairs, SpectrumParams};
 use duofm_kernel::geometry::ShapeOperators;
 use duofm_kernel::io::npy::NpyData;
 use duofm_kernel::io::npz::NpzWriter;
@@ -90,32 +90,39 @@ pub fn precompute_npz(
     let name = path.display();
     // Meshes of this size take about a second or more per spectrum: say what is happening.
     let slow = n > 4_000;
-    if k > 0 {
-        let p = SpectrumParams::diffusionnet(k.min(n));
-        let t = spectrum_into(
-            &mut w,
-            ["evals", "evecs"],
-            "Laplacian",
-            &ops.laplacian,
-            &ops.mass,
-            &p,
-            slow,
-        )
-        .map_err(|e| format!("{name}: {e}"))?;
+    // The two spectra are independent: on two threads the connection Laplacian's (the
+    // smaller job) is hidden behind the Laplacian's.
+    let pk = (k > 0).then(|| SpectrumParams::diffusionnet(k.min(n)));
+    let pq = (kq > 0).then(|| SpectrumParams::connection(kq.min(n)));
+    let (real, complex) = std::thread::scope(|sc| {
+        let complex = pq.as_ref().map(|p| {
+            sc.spawn(|| {
+                solve(
+                    "connection Laplacian",
+                    &ops.connection_laplacian,
+                    &ops.mass_voronoi,
+                    p,
+                    slow,
+                )
+            })
+        });
+        let real = pk
+            .as_ref()
+            .map(|p| solve("Laplacian", &ops.laplacian, &ops.mass, p, slow));
+        let complex = complex.map(|h| {
+            h.join()
+                .unwrap_or_else(|_| Err("connection spectrum: worker thread panicked".into()))
+        });
+        (real, complex)
+    });
+    if let Some(r) = real {
+        let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
+        add_pairs(&mut w, ["evals", "evecs"], n, e)?;
         stages.push(("spectrum", t));
     }
-    if kq > 0 {
-        let p = SpectrumParams::connection(kq.min(n));
-        let t = spectrum_into(
-            &mut w,
-            ["cevals", "cevecs"],
-            "connection Laplacian",
-            &ops.connection_laplacian,
-            &ops.mass_voronoi,
-            &p,
-            slow,
-        )
-        .map_err(|e| format!("{name}: {e}"))?;
+    if let Some(r) = complex {
+        let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
+        add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
         stages.push(("connection spectrum", t));
     }
     let bytes = w.finish();
@@ -144,25 +151,36 @@ fn peak_memory_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-/// Computes `p.k` eigenpairs of `(a, mass)` and adds them to the archive as
-/// `names[0]` (eigenvalues, `k`) and `names[1]` (eigenvectors, `n × k`); returns the time.
-fn spectrum_into<T: ToNpy + Scalar<Real = f64>>(
-    w: &mut NpzWriter,
-    names: [&str; 2],
+/// Computes `p.k` eigenpairs of `(a, mass)`; returns them with the time taken.
+fn solve<T: Scalar<Real = f64>>(
     what: &str,
     a: &Csr<T>,
     mass: &[f64],
     p: &SpectrumParams,
     announce: bool,
-) -> Result<f64, String> {
-    let n = mass.len();
+) -> Result<(EigenPairs<T>, f64), String> {
     if announce {
-        eprintln!("duofm: {} {what} eigenpairs of a {n}-vertex mesh...", p.k);
+        eprintln!(
+            "duofm: {} {what} eigenpairs of a {}-vertex mesh...",
+            p.k,
+            mass.len()
+        );
     }
     let t = Instant::now();
     let e = generalized_smallest(a, mass, p).map_err(|e| format!("{what} spectrum: {e}"))?;
+    Ok((e, t.elapsed().as_secs_f64()))
+}
+
+/// Adds eigenpairs to the archive as `names[0]` (eigenvalues, `k`) and `names[1]`
+/// (eigenvectors, `n × k`).
+fn add_pairs<T: ToNpy + Scalar<Real = f64>>(
+    w: &mut NpzWriter,
+    names: [&str; 2],
+    n: usize,
+    e: EigenPairs<T>,
+) -> Result<(), String> {
     let k = e.values.len();
     dense(w, names[0], vec![k], NpyData::F64(e.values))?;
     dense(w, names[1], vec![n, k], T::wrap(e.vectors))?;
-    Ok(t.elapsed().as_secs_f64())
+    Ok(())
 }
