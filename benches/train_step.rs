@@ -4,7 +4,8 @@
 //! duofm spectrum A.off --out a.npz && duofm spectrum B.off --out b.npz
 //! cargo bench --bench train_step -- a.npz b.npz [REPS]
 //! ```
-//! Prints: eval forward of shape A; forward+backward of shape A (training mode); the
+//! With `DUOFM_MODEL=M.safetensors` the network is that model (default: a fresh
+//! initialisation). Prints: eval forward of shape A; forward+backward of shape A (training mode); the
 //! map layers and loss with gradients; one full step (both shapes, maps, loss, backward,
 //! Adam) on one thread and on two.
 
@@ -42,7 +43,15 @@ fn main() {
     };
     let (a, b) = (load(&args[0]), load(&args[1]));
     println!("shapes: {} and {} vertices", a.n(), b.n());
-    let net = DiffusionNet::<f32>::new(NetConfig::default(), 0).unwrap();
+    // DUOFM_MODEL=weights.safetensors times a trained network instead of a fresh one.
+    let net = match std::env::var("DUOFM_MODEL") {
+        Ok(p) => {
+            DiffusionNet::<f32>::from_safetensors(&std::fs::read(&p).unwrap(), 0.5)
+                .unwrap()
+                .0
+        }
+        Err(_) => DiffusionNet::<f32>::new(NetConfig::default(), 0).unwrap(),
+    };
     let mut tape = Tape::new();
     let mut out = vec![0.0f32; a.n() * 128];
     let t_eval = best(reps, || {

@@ -60,7 +60,9 @@ pub fn forward<T: NnFloat>(
     for q in 0..k {
         let lam = s.evals[q];
         for ch in 0..c {
-            ks[q * c + ch] = (-(lam * clamp(times[ch]))).exp() * xs[q * c + ch];
+            // Terms below the smallest normal number are dropped (they are < 1e-38 and
+            // would make the next product crawl; see `NnFloat::flush_subnormal`).
+            ks[q * c + ch] = ((-(lam * clamp(times[ch]))).exp() * xs[q * c + ch]).flush_subnormal();
         }
     }
     gemm(
@@ -108,7 +110,7 @@ pub fn backward<T: NnFloat>(
             // The gradient is taken at the clamped time, as in the reference (which
             // clamps the parameter itself before the forward pass).
             dtimes[ch] -= lam * coef * xs[q * c + ch] * ds;
-            ks[q * c + ch] = coef * ds;
+            ks[q * c + ch] = (coef * ds).flush_subnormal();
         }
     }
     gemm(

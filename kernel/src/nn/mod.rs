@@ -46,6 +46,11 @@ pub trait NnFloat: GemmScalar {
     fn tanh(self) -> Self;
     /// The larger of two values.
     fn max(self, other: Self) -> Self;
+    /// `0` for a subnormal value (below the smallest normal magnitude), else the value.
+    /// Arithmetic on subnormals is one to two orders of magnitude slower on x86 (and in
+    /// wasm engines); the diffusion layer's `e^{−λt}` underflows into them once the learned
+    /// times grow, which made a trained network's dense products 2× slower.
+    fn flush_subnormal(self) -> Self;
 }
 
 // With `std` the platform's libm (glibc's is several times faster than the portable
@@ -68,6 +73,14 @@ impl NnFloat for f32 {
             self
         } else {
             other
+        }
+    }
+    #[inline(always)]
+    fn flush_subnormal(self) -> f32 {
+        if self.abs() < f32::MIN_POSITIVE {
+            0.0
+        } else {
+            self
         }
     }
 }
@@ -94,5 +107,37 @@ impl NnFloat for f64 {
         } else {
             other
         }
+    }
+    #[inline(always)]
+    fn flush_subnormal(self) -> f64 {
+        if self.abs() < f64::MIN_POSITIVE {
+            0.0
+        } else {
+            self
+        }
+    }
+}
+
+#[cfg(test)]
+mod flush_tests {
+    use super::NnFloat;
+
+    #[test]
+    fn subnormals_flush_to_zero_and_nothing_else_changes() {
+        let sub32 = f32::MIN_POSITIVE / 4.0;
+        assert!(sub32 > 0.0 && !sub32.is_normal());
+        assert_eq!(sub32.flush_subnormal(), 0.0);
+        assert_eq!((-sub32).flush_subnormal(), 0.0);
+        for x in [f32::MIN_POSITIVE, -1.5, 3e38, 0.0] {
+            assert_eq!(x.flush_subnormal(), x);
+        }
+        assert!(f32::NAN.flush_subnormal().is_nan());
+        assert_eq!(f32::INFINITY.flush_subnormal(), f32::INFINITY);
+        let sub64 = f64::MIN_POSITIVE / 8.0;
+        assert_eq!(sub64.flush_subnormal(), 0.0);
+        assert_eq!(1e-300f64.flush_subnormal(), 1e-300);
+        // What made a trained network slow: e^{−λt} underflowing in f32.
+        assert!(!(-100.0f32).exp().is_normal());
+        assert_eq!(((-100.0f32).exp() * 0.5).flush_subnormal(), 0.0);
     }
 }
