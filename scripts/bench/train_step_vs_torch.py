@@ -13,7 +13,11 @@ Rows (milliseconds, best of REPS):
     the DiffusionNet issue;
   * a full training step: both networks, C and Q layers, loss, backward, Adam.
 
-Usage:  python3 scripts/bench/train_step_vs_torch.py [A.off B.off] [--reps N]
+Usage:  python3 scripts/bench/train_step_vs_torch.py [A.off B.off] [--reps N] [--model M]
+        [--flush-denormal]   (PyTorch with torch.set_flush_denormal(True); default off, as
+        PyTorch's own default)
+        (--model: both sides start from these weights, e.g. models/duofm-faust.safetensors,
+        instead of a fresh initialisation)
         (default: FAUST_r tr_reg_000 and tr_reg_001 from ../shared/data; build first with
         `cargo build --release`)
 Needs:  numpy scipy torch
@@ -54,11 +58,18 @@ def main():
     if "--reps" in sys.argv:
         reps = int(sys.argv[sys.argv.index("--reps") + 1])
         args = [a for a in args if a != str(reps)]
+    model = None
+    if "--model" in sys.argv:
+        model = os.path.abspath(sys.argv[sys.argv.index("--model") + 1])
+        args = [a for a in args if os.path.abspath(a) != model]
     data = os.environ.get("DUOFM_DATA", os.path.join(ROOT, "..", "shared", "data"))
     meshes = args[:2] if len(args) >= 2 else [
         os.path.join(data, "FAUST_r", "shapes_train", "tr_reg_000.off"),
         os.path.join(data, "FAUST_r", "shapes_train", "tr_reg_001.off")]
     torch.set_num_threads(2)
+    flush = "--flush-denormal" in sys.argv
+    if flush:
+        torch.set_flush_denormal(True)
     tmp = tempfile.mkdtemp()
     npz = []
     for i, m in enumerate(meshes):
@@ -72,6 +83,9 @@ def main():
     xb = torch.tensor(ref.wks(sb["evals"], sb["evecs"])[0], dtype=torch.float32)
     torch.manual_seed(0)
     net = ref.DiffusionNet()
+    if model:
+        from safetensors.torch import load_file
+        net.load_state_dict(load_file(model))
     fd = ref.FmapData(sa, sb)
     opt = torch.optim.Adam(net.parameters(), lr=1e-3, betas=(0.9, 0.99))
     ra = torch.full((xa.shape[0], 128), 1e-3)
@@ -99,9 +113,12 @@ def main():
     t_fb = best(fb_both, reps)
     t_step = best(step, reps)
 
+    env = dict(os.environ)
+    if model:
+        env["DUOFM_MODEL"] = model
     bench = subprocess.run(
         ["cargo", "bench", "--quiet", "--bench", "train_step", "--", npz[0], npz[1], str(reps)],
-        cwd=ROOT, check=True, capture_output=True, text=True).stdout
+        cwd=ROOT, check=True, capture_output=True, text=True, env=env).stdout
     print(bench)
 
     def grab(label):
@@ -118,8 +135,9 @@ def main():
         "fwd+bwd A and B, no map layers": t_fb,
         "full training step": t_step,
     }
-    print("torch %s, %d threads; shapes %d and %d vertices" % (
-        torch.__version__, torch.get_num_threads(), xa.shape[0], xb.shape[0]))
+    print("torch %s, %d threads; shapes %d and %d vertices; weights: %s" % (
+        torch.__version__, torch.get_num_threads(), xa.shape[0], xb.shape[0],
+        model or "fresh initialisation") + ("; PyTorch flushes denormals" if flush else ""))
     print("| | duofm (ms) | PyTorch CPU (ms) | speed-up |")
     print("|---|---|---|---|")
     for k in ours:
