@@ -77,12 +77,19 @@ fn main() {
         net.backward(&a.input, &a.wks, &mut tape, &dout, &mut grads, None)
             .unwrap();
     });
+    // Dense-product flops actually performed (multiply-adds × 2): per block the diffusion
+    // (2nkc), the gradient features' three-product complex GEMM (3nc²) and the MLP
+    // (3c·c + c·c + c·c = 5nc²); first and last layers 2nc².
+    let (c, k) = (128.0, 128.0);
     let fl = |n: usize| {
-        // Dense products of one forward pass (multiply-adds × 2).
-        let (c, k) = (128.0, 128.0);
         let n = n as f64;
-        2.0 * (n * c * c * 2.0
-            + 4.0 * (2.0 * n * k * c + 2.0 * n * c * 2.0 * c + n * (3.0 * c * c + 2.0 * c * c)))
+        2.0 * (2.0 * n * c * c + 4.0 * (2.0 * n * k * c + 3.0 * n * c * c + 5.0 * n * c * c))
+    };
+    // Backward: the diffusion's two products, the gradient features' ∂X (4nc²) and ∂W
+    // (3nc²), the MLP's ∂X and ∂W (2 × 5nc²); ∂W of first and last layers, ∂X of the last.
+    let fl_back = |n: usize| {
+        let n = n as f64;
+        2.0 * (3.0 * n * c * c + 4.0 * (2.0 * n * k * c + 7.0 * n * c * c + 10.0 * n * c * c))
     };
     println!(
         "eval forward (A)            {:8.1} ms   {:6.1} GFLOP/s",
@@ -97,7 +104,7 @@ fn main() {
     println!(
         "forward+backward (A, train) {:8.1} ms   {:6.1} GFLOP/s",
         t_fb * 1e3,
-        3.0 * fl(a.n()) / t_fb / 1e9
+        (fl(a.n()) + fl_back(a.n())) / t_fb / 1e9
     );
     // Both shapes forward + backward (training mode), no map layers, on two threads.
     let mut tb = Tape::new();

@@ -179,8 +179,11 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
                 (vec![0.0; 2 * n * c], vec![0.0; 4 * n * c], vec![0.0; n * c]);
             let mut wk = vec![0.0f64; duofm_kernel::dense::gemm_req()];
             let (w, x) = th.split_at(2 * c * c);
-            gradient_features::forward(s, w, x, c, c, &mut gxy, &mut y, &mut g, c, &mut wk)
-                .unwrap();
+            let mut cc = vec![0.0; gradient_features::small_req(c)];
+            gradient_features::forward(
+                s, w, x, c, c, &mut gxy, &mut y, &mut g, c, &mut cc, &mut wk,
+            )
+            .unwrap();
             (gxy, y, g)
         };
         let rr = r.clone();
@@ -195,7 +198,21 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             vec![0.0; 2 * n * c],
         );
         gradient_features::backward(
-            s, &wcat, &gxy0, &y0, &g0, c, &r, c, c, &mut dw, &mut dxd, c, &mut dy, &mut dgxy,
+            s,
+            &wcat,
+            &gxy0,
+            &y0,
+            &g0,
+            c,
+            &r,
+            c,
+            c,
+            &mut dw,
+            &mut dxd,
+            c,
+            &mut dy,
+            &mut dgxy,
+            &mut vec![0.0; gradient_features::small_req(c)],
             &mut work,
         )
         .unwrap();
@@ -232,7 +249,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
         let hidden = cfg.mlp_hidden.clone();
         let run = |th: &[f64]| {
             let mut bt = BlockTape::default();
-            bt.prepare(n, s.k, c, &hidden, true);
+            bt.prepare(n, s.k, c, &hidden);
             let mut sc = Scratch::default();
             sc.prepare(n, s.k, c, c, 1);
             let mut out = vec![0.0; n * c];
@@ -266,7 +283,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             &lay,
             c,
             &bt,
-            true,
+            Some(0.5),
             &mut sc2,
             &r,
             &mut grads,

@@ -42,13 +42,13 @@ pub struct BlockTape<T> {
     pub xs: Vec<T>,
     /// `[∇_x x_d; ∇_y x_d]`, `2n × C`.
     pub gxy: Vec<T>,
-    /// `[g_x; g_y] W_catᵀ`, `2n × 2C`.
+    /// The gradient features' complex product and input sum `[P₁; P₂; P₃; g_x + g_y]`,
+    /// `4n × C` (see [`gradient_features`]).
     pub y: Vec<T>,
-    /// Post-ReLU activations of the hidden MLP layers.
-    pub act: Vec<Vec<T>>,
-    /// Dropout masks (`0` or `1/(1−p)`) of the hidden layers (empty in eval mode).
-    pub mask: Vec<Vec<T>>,
-    /// Inputs of the MLP layers after the first (`act ⊙ mask`).
+    /// Outputs of the hidden MLP layers after bias, ReLU and dropout: the inputs of the
+    /// following layers. The backward pass needs nothing else: an entry is non-zero
+    /// exactly where the ReLU passed and dropout kept the unit (kept units are scaled by
+    /// `1/(1−p) ≥ 1`, so a positive activation stays positive).
     pub dropped: Vec<Vec<T>>,
 }
 
@@ -63,8 +63,10 @@ pub struct Scratch<T> {
     pub dxd: Vec<T>,
     /// `∂g`, `n × C`.
     pub dg: Vec<T>,
-    /// `2n × 2C`.
+    /// `4n × C`.
     pub dy: Vec<T>,
+    /// `3C²` (the gradient features' small products).
+    pub cc: Vec<T>,
     /// `2n × C`.
     pub dgxy: Vec<T>,
     /// Two `n × max(H)` gradient buffers.
@@ -81,24 +83,18 @@ fn grow<T: NnFloat>(v: &mut Vec<T>, len: usize) {
 
 impl<T: NnFloat> BlockTape<T> {
     /// Makes room for `n` vertices and `k` eigenpairs (grows only).
-    pub fn prepare(&mut self, n: usize, k: usize, c: usize, hidden: &[usize], train: bool) {
+    pub fn prepare(&mut self, n: usize, k: usize, c: usize, hidden: &[usize]) {
         grow(&mut self.x, n * c);
         grow(&mut self.xd, n * c);
         grow(&mut self.g, n * c);
         grow(&mut self.xs, k * c);
         grow(&mut self.gxy, 2 * n * c);
         grow(&mut self.y, 4 * n * c);
-        if self.act.len() != hidden.len() {
-            self.act = vec![Vec::new(); hidden.len()];
-            self.mask = vec![Vec::new(); hidden.len()];
+        if self.dropped.len() != hidden.len() {
             self.dropped = vec![Vec::new(); hidden.len()];
         }
         for (l, &h) in hidden.iter().enumerate() {
-            grow(&mut self.act[l], n * h);
             grow(&mut self.dropped[l], n * h);
-            if train {
-                grow(&mut self.mask[l], n * h);
-            }
         }
     }
 }
@@ -113,6 +109,7 @@ impl<T: NnFloat> Scratch<T> {
         grow(&mut self.dg, n * c);
         grow(&mut self.dy, 4 * n * c);
         grow(&mut self.dgxy, 2 * n * c);
+        grow(&mut self.cc, gradient_features::small_req(c));
         for d in &mut self.dh {
             grow(d, n * hmax.max(c));
         }
@@ -162,6 +159,7 @@ pub fn forward<T: NnFloat>(
         &mut tape.y,
         &mut tape.g,
         c,
+        &mut scratch.cc,
         &mut scratch.work,
     )?;
     let nl = lay.mlp.len();
@@ -177,30 +175,40 @@ pub fn forward<T: NnFloat>(
         };
         let parts: &[linear::Part<'_, T>] = if l == 0 { &cat } else { &single };
         if l + 1 < nl {
-            let act = &mut tape.act;
-            linear::forward(parts, n, w, Some(b), o, i, &mut act[l], &mut scratch.work)?;
-            let a = &mut act[l][..n * o];
-            for v in a.iter_mut() {
-                *v = v.max(T::ZERO);
-            }
+            // Bias, ReLU and dropout in one pass over the product, in place.
             let d = &mut here[0][..n * o];
+            linear::forward(parts, n, w, None, o, i, d, &mut scratch.work)?;
             match dropout.as_mut() {
                 Some((p, rng)) => {
                     let keep = T::from_f64(1.0 / (1.0 - *p));
-                    let m = &mut tape.mask[l][..n * o];
-                    for ((mv, dv), &av) in m.iter_mut().zip(d.iter_mut()).zip(a.iter()) {
-                        *mv = if rng.uniform() >= *p { keep } else { T::ZERO };
-                        *dv = av * *mv;
+                    let thr = Rng::keep_threshold(*p);
+                    for row in d.chunks_exact_mut(o) {
+                        for (v, &bv) in row.iter_mut().zip(b) {
+                            let a = (*v + bv).max(T::ZERO);
+                            *v = if rng.keep(thr) { a * keep } else { T::ZERO };
+                        }
                     }
                 }
-                None => d.copy_from_slice(a),
+                None => {
+                    for row in d.chunks_exact_mut(o) {
+                        for (v, &bv) in row.iter_mut().zip(b) {
+                            *v = (*v + bv).max(T::ZERO);
+                        }
+                    }
+                }
             }
         } else {
-            linear::forward(parts, n, w, Some(b), o, i, out, &mut scratch.work)?;
+            // Bias and residual in one pass.
+            linear::forward(parts, n, w, None, o, i, out, &mut scratch.work)?;
+            for (orow, xrow) in out[..n * c]
+                .chunks_exact_mut(c)
+                .zip(tape.x[..n * c].chunks_exact(c))
+            {
+                for ((v, &bv), &xv) in orow.iter_mut().zip(b).zip(xrow) {
+                    *v += bv + xv;
+                }
+            }
         }
-    }
-    for (o, &x) in out[..n * c].iter_mut().zip(&tape.x[..n * c]) {
-        *o += x;
     }
     Ok(())
 }
@@ -214,7 +222,7 @@ pub fn backward<T: NnFloat>(
     lay: &BlockLayout,
     c: usize,
     tape: &BlockTape<T>,
-    train: bool,
+    dropout: Option<f64>,
     scratch: &mut Scratch<T>,
     dout: &[T],
     grads: &mut [T],
@@ -222,14 +230,21 @@ pub fn backward<T: NnFloat>(
 ) -> Result<()> {
     let n = s.n;
     let nl = lay.mlp.len();
-    // MLP, last layer first. `cur` holds ∂(layer output).
+    // Scale of the units dropout kept (1 in evaluation mode).
+    let keep = T::from_f64(dropout.map_or(1.0, |p| 1.0 / (1.0 - p)));
+    // MLP, last layer first. `∂(layer output)` is `dout` for the last layer, then
+    // alternates between the two scratch buffers.
     let [dh0, dh1] = &mut scratch.dh;
     let (mut cur, mut nxt) = (dh0, dh1);
-    cur[..n * c].copy_from_slice(&dout[..n * c]);
     for l in (0..nl).rev() {
         let (wo, o, i) = lay.mlp[l];
         let w = &params[wo..wo + o * i];
         let (dw, db) = grads[wo..wo + o * i + o].split_at_mut(o * i);
+        let dy: &[T] = if l + 1 == nl {
+            &dout[..n * o]
+        } else {
+            &cur[..n * o]
+        };
         if l > 0 {
             let parts = [(&tape.dropped[l - 1][..], i)];
             linear::backward(
@@ -238,26 +253,18 @@ pub fn backward<T: NnFloat>(
                 w,
                 o,
                 i,
-                cur,
+                dy,
                 dw,
                 db,
                 &mut [Some(&mut nxt[..])],
                 false,
                 &mut scratch.work,
             )?;
-            // Through dropout and ReLU of hidden layer l−1.
-            let a = &tape.act[l - 1][..n * i];
-            let d = &mut nxt[..n * i];
-            if train {
-                for ((dv, &av), &mv) in d.iter_mut().zip(a).zip(&tape.mask[l - 1][..n * i]) {
-                    *dv = if av > T::ZERO { *dv * mv } else { T::ZERO };
-                }
-            } else {
-                for (dv, &av) in d.iter_mut().zip(a) {
-                    if av <= T::ZERO {
-                        *dv = T::ZERO;
-                    }
-                }
+            // Through dropout and ReLU of hidden layer l−1: the unit passed both exactly
+            // where its output is non-zero.
+            let a = &tape.dropped[l - 1][..n * i];
+            for (dv, &av) in nxt[..n * i].iter_mut().zip(a) {
+                *dv = if av > T::ZERO { *dv * keep } else { T::ZERO };
             }
             core::mem::swap(&mut cur, &mut nxt);
         } else {
@@ -268,7 +275,7 @@ pub fn backward<T: NnFloat>(
                 w,
                 o,
                 i,
-                cur,
+                dy,
                 dw,
                 db,
                 &mut [
@@ -302,6 +309,7 @@ pub fn backward<T: NnFloat>(
         c,
         &mut scratch.dy,
         &mut scratch.dgxy,
+        &mut scratch.cc,
         &mut scratch.work,
     )?;
     let times = &params[lay.time..lay.time + c];

@@ -7,19 +7,69 @@
 //! b_re = g_x A_reᵀ − g_y A_imᵀ,   b_im = g_y A_reᵀ + g_x A_imᵀ
 //! g    = tanh(g_x ⊙ b_re + g_y ⊙ b_im)
 //! ```
-//! Fused form: with `X = [g_x; g_y]` (`2n × C`) and `W_cat = [A_re; A_im]` (`2C × C`, the two
-//! weights stored back to back), one product `Y = X W_catᵀ` (`2n × 2C`) holds all four
-//! blocks: `b_re = Y₀₀ − Y₁₁`, `b_im = Y₁₀ + Y₀₁`. The backward pass mirrors it:
-//! `∂Y₀₀ = ∂b_re`, `∂Y₁₁ = −∂b_re`, `∂Y₁₀ = ∂Y₀₁ = ∂b_im`, then `∂X += ∂Y W_cat`,
-//! `∂W_cat += ∂Yᵀ X`, and `∂x_d += ∇_xᵀ ∂g_x + ∇_yᵀ ∂g_y`.
+//! The complex product `b = v Wᵀ` takes three real products instead of four (Gauss's
+//! trick, the "3M" complex GEMM):
+//! ```text
+//! P₁ = g_x A_reᵀ,  P₂ = g_y A_imᵀ,  P₃ = (g_x + g_y)(A_re + A_im)ᵀ
+//! b_re = P₁ − P₂,  b_im = P₃ − P₁ − P₂
+//! ```
+//! Backward, with `d = ∂g ⊙ (1 − g²)`, `u = ∂b_re = d ⊙ g_x`, `w = ∂b_im = d ⊙ g_y`:
+//! ```text
+//! ∂g_x = d ⊙ b_re + u A_re + w A_im,   ∂g_y = d ⊙ b_im + w A_re − u A_im
+//! ∂A_re += uᵀg_x + wᵀg_y,              ∂A_im += wᵀg_x − uᵀg_y
+//!        = T₁ + T₂                            = T₃ − T₁ + T₂
+//! T₁ = uᵀg_x,  T₂ = wᵀg_y,  T₃ = (u + w)ᵀ(g_x − g_y)        (3M again)
+//! ∂x_d += ∇_xᵀ ∂g_x + ∇_yᵀ ∂g_y
+//! ```
+//! (`∂g_x` takes one product `[u w]·[A_re; A_im]` with the two weights stored back to back
+//! as `W_cat`, `2C × C`.)
 
 use crate::dense::{gemm, MatMut, MatRef};
-use crate::error::Result;
-use crate::nn::spmm::spmm;
+use crate::error::{Error, Result};
+use crate::nn::spmm::{spmm, spmm_add2, spmm_pair};
 use crate::nn::{NnFloat, ShapeInput};
 
-/// Forward. `xd` (`n × c`, stride `ldd`) → `g` (stride `ldg`). Keeps `gxy` (`2n × c`) and
-/// `y` (`2n × 2c`) for the backward pass.
+/// Elements of the small scratch (`cc` argument) both passes need for width `c`.
+pub fn small_req(c: usize) -> usize {
+    3 * c * c
+}
+
+fn check_small<T>(cc: &[T], c: usize) -> Result<()> {
+    if cc.len() < small_req(c) {
+        return Err(Error::ShapeMismatch {
+            what: "gradient-feature scratch (3 C²)",
+            expected: small_req(c),
+            got: cc.len(),
+        });
+    }
+    Ok(())
+}
+
+/// `[g_x; g_y] = [∇_x; ∇_y] x_d` into `gxy` (`2n × c`) and `g_x + g_y` into `gs` (`n × c`).
+fn gradients<T: NnFloat>(
+    s: &ShapeInput<T>,
+    xd: &[T],
+    ldd: usize,
+    c: usize,
+    gxy: &mut [T],
+    gs: &mut [T],
+) -> Result<()> {
+    let n = s.n;
+    let (gx, gy) = gxy[..2 * n * c].split_at_mut(n * c);
+    if s.grad_pattern_shared {
+        return spmm_pair(&s.grad_x, &s.grad_y, xd, ldd, c, gx, gy, gs);
+    }
+    spmm(&s.grad_x, xd, ldd, c, gx, c, false)?;
+    spmm(&s.grad_y, xd, ldd, c, gy, c, false)?;
+    for ((o, &a), &b) in gs[..n * c].iter_mut().zip(&*gx).zip(&*gy) {
+        *o = a + b;
+    }
+    Ok(())
+}
+
+/// Forward. `xd` (`n × c`, stride `ldd`) → `g` (stride `ldg`). Keeps `gxy = [g_x; g_y]`
+/// (`2n × c`) and `y = [P₁; P₂; P₃; g_x + g_y]` (`4n × c`) for the backward pass; `cc`
+/// is scratch of [`small_req`]`(c)` elements.
 #[allow(clippy::too_many_arguments)]
 pub fn forward<T: NnFloat>(
     s: &ShapeInput<T>,
@@ -31,30 +81,45 @@ pub fn forward<T: NnFloat>(
     y: &mut [T],
     g: &mut [T],
     ldg: usize,
+    cc: &mut [T],
     work: &mut [T],
 ) -> Result<()> {
     let n = s.n;
-    let (gx, gy) = gxy[..2 * n * c].split_at_mut(n * c);
-    spmm(&s.grad_x, xd, ldd, c, gx, c, false)?;
-    spmm(&s.grad_y, xd, ldd, c, gy, c, false)?;
-    gemm(
-        T::ONE,
-        MatRef::row_major(&gxy[..2 * n * c], 2 * n, c)?,
-        MatRef::row_major(&wcat[..2 * c * c], 2 * c, c)?.t(),
-        T::ZERO,
-        MatMut::row_major(&mut y[..4 * n * c], 2 * n, 2 * c)?,
-        work,
-    )?;
-    let w2 = 2 * c;
+    let nc = n * c;
+    check_small(cc, c)?;
+    let (p12, rest) = y[..4 * nc].split_at_mut(2 * nc);
+    let (p3, gs) = rest.split_at_mut(nc);
+    gradients(s, xd, ldd, c, gxy, gs)?;
+    let (are, aim) = wcat[..2 * c * c].split_at(c * c);
+    let wsum = &mut cc[..c * c];
+    for ((o, &a), &b) in wsum.iter_mut().zip(are).zip(aim) {
+        *o = a + b;
+    }
+    let (p1, p2) = p12.split_at_mut(nc);
+    let prod = |x: &[T], wt: &[T], out: &mut [T], work: &mut [T]| {
+        gemm(
+            T::ONE,
+            MatRef::row_major(&x[..nc], n, c)?,
+            MatRef::row_major(&wt[..c * c], c, c)?.t(),
+            T::ZERO,
+            MatMut::row_major(&mut out[..nc], n, c)?,
+            work,
+        )
+    };
+    prod(&gxy[..nc], are, p1, work)?;
+    prod(&gxy[nc..2 * nc], aim, p2, work)?;
+    prod(gs, wsum, p3, work)?;
     for i in 0..n {
-        let (y0, y1) = (&y[i * w2..i * w2 + w2], &y[(n + i) * w2..(n + i) * w2 + w2]);
-        let (gxi, gyi) = (&gxy[i * c..i * c + c], &gxy[(n + i) * c..(n + i) * c + c]);
+        let r = i * c..i * c + c;
+        let (a, b, d) = (&p1[r.clone()], &p2[r.clone()], &p3[r.clone()]);
+        let (gxi, gyi) = (&gxy[r.clone()], &gxy[nc + i * c..nc + i * c + c]);
+        let gi = &mut g[i * ldg..i * ldg + c];
         for ch in 0..c {
-            let bre = y0[ch] - y1[c + ch];
-            let bim = y1[ch] + y0[c + ch];
-            g[i * ldg + ch] = gxi[ch] * bre + gyi[ch] * bim;
+            let bre = a[ch] - b[ch];
+            let bim = d[ch] - a[ch] - b[ch];
+            gi[ch] = gxi[ch] * bre + gyi[ch] * bim;
         }
-        for v in &mut g[i * ldg..i * ldg + c] {
+        for v in gi.iter_mut() {
             *v = v.tanh();
         }
     }
@@ -62,7 +127,7 @@ pub fn forward<T: NnFloat>(
 }
 
 /// Backward from `∂g` (stride `lddg`): accumulates `∂W_cat` and `∂x_d` (stride `lddx`).
-/// `dy` (`2n × 2c`) and `dgxy` (`2n × c`) are scratch.
+/// `dy` (`4n × c`), `dgxy` (`2n × c`) and `cc` ([`small_req`]`(c)`) are scratch.
 #[allow(clippy::too_many_arguments)]
 pub fn backward<T: NnFloat>(
     s: &ShapeInput<T>,
@@ -79,51 +144,100 @@ pub fn backward<T: NnFloat>(
     lddx: usize,
     dy: &mut [T],
     dgxy: &mut [T],
+    cc: &mut [T],
     work: &mut [T],
 ) -> Result<()> {
     let n = s.n;
+    let nc = n * c;
     let w2 = 2 * c;
-    for i in 0..n {
-        for ch in 0..c {
-            let gi = g[i * ldg + ch];
-            let dd = dg[i * lddg + ch] * (T::ONE - gi * gi);
-            let y00 = y[i * w2 + ch];
-            let y01 = y[i * w2 + c + ch];
-            let y10 = y[(n + i) * w2 + ch];
-            let y11 = y[(n + i) * w2 + c + ch];
-            let bre = y00 - y11;
-            let bim = y10 + y01;
-            let gx = gxy[i * c + ch];
-            let gy = gxy[(n + i) * c + ch];
-            dgxy[i * c + ch] = dd * bre;
-            dgxy[(n + i) * c + ch] = dd * bim;
-            let dbre = dd * gx;
-            let dbim = dd * gy;
-            dy[i * w2 + ch] = dbre;
-            dy[(n + i) * w2 + c + ch] = -dbre;
-            dy[(n + i) * w2 + ch] = dbim;
-            dy[i * w2 + c + ch] = dbim;
+    check_small(cc, c)?;
+    // dy = [[u w] (n × 2C); u + w; g_x − g_y].
+    let (uw, rest) = dy[..4 * nc].split_at_mut(2 * nc);
+    let (su, dgd) = rest.split_at_mut(nc);
+    {
+        let (dgx, dgy) = dgxy[..2 * nc].split_at_mut(nc);
+        let (p1, p2, p3) = (&y[..nc], &y[nc..2 * nc], &y[2 * nc..3 * nc]);
+        for i in 0..n {
+            let r = i * c..i * c + c;
+            let gi = &g[i * ldg..i * ldg + c];
+            let dgi = &dg[i * lddg..i * lddg + c];
+            let (gxi, gyi) = (&gxy[r.clone()], &gxy[nc + i * c..nc + i * c + c]);
+            let (a, b, d) = (&p1[r.clone()], &p2[r.clone()], &p3[r.clone()]);
+            let (ui, wi) = uw[i * w2..i * w2 + w2].split_at_mut(c);
+            for ch in 0..c {
+                let dd = dgi[ch] * (T::ONE - gi[ch] * gi[ch]);
+                let bre = a[ch] - b[ch];
+                let bim = d[ch] - a[ch] - b[ch];
+                let (x, z) = (gxi[ch], gyi[ch]);
+                dgx[i * c + ch] = dd * bre;
+                dgy[i * c + ch] = dd * bim;
+                let (u, w) = (dd * x, dd * z);
+                ui[ch] = u;
+                wi[ch] = w;
+                su[i * c + ch] = u + w;
+                dgd[i * c + ch] = x - z;
+            }
         }
     }
-    let dym = MatRef::row_major(&dy[..4 * n * c], 2 * n, 2 * c)?;
-    gemm(
-        T::ONE,
-        dym,
-        MatRef::row_major(&wcat[..2 * c * c], 2 * c, c)?,
-        T::ONE,
-        MatMut::row_major(&mut dgxy[..2 * n * c], 2 * n, c)?,
-        work,
-    )?;
-    gemm(
-        T::ONE,
-        dym.t(),
-        MatRef::row_major(&gxy[..2 * n * c], 2 * n, c)?,
-        T::ONE,
-        MatMut::row_major(&mut dwcat[..2 * c * c], 2 * c, c)?,
-        work,
-    )?;
-    let (dgx, dgy) = dgxy[..2 * n * c].split_at(n * c);
+    let (are, aim) = wcat[..2 * c * c].split_at(c * c);
+    let um = MatRef::new(&uw[..], n, c, w2, 1)?;
+    let wm = MatRef::new(&uw[c..], n, c, w2, 1)?;
+    {
+        let (dgx, dgy) = dgxy[..2 * nc].split_at_mut(nc);
+        // ∂g_x += [u w]·[A_re; A_im].
+        gemm(
+            T::ONE,
+            MatRef::row_major(&uw[..], n, w2)?,
+            MatRef::row_major(&wcat[..2 * c * c], w2, c)?,
+            T::ONE,
+            MatMut::row_major(dgx, n, c)?,
+            work,
+        )?;
+        // ∂g_y += w A_re − u A_im.
+        gemm(
+            T::ONE,
+            wm,
+            MatRef::row_major(are, c, c)?,
+            T::ONE,
+            MatMut::row_major(&mut *dgy, n, c)?,
+            work,
+        )?;
+        gemm(
+            -T::ONE,
+            um,
+            MatRef::row_major(aim, c, c)?,
+            T::ONE,
+            MatMut::row_major(dgy, n, c)?,
+            work,
+        )?;
+    }
+    // T₁ = uᵀg_x, T₂ = wᵀg_y, T₃ = (u + w)ᵀ(g_x − g_y).
+    let (t1, t23) = cc[..3 * c * c].split_at_mut(c * c);
+    let (t2, t3) = t23.split_at_mut(c * c);
+    let long = |a: MatRef<'_, T>, b: &[T], out: &mut [T], work: &mut [T]| {
+        gemm(
+            T::ONE,
+            a.t(),
+            MatRef::row_major(&b[..nc], n, c)?,
+            T::ZERO,
+            MatMut::row_major(&mut out[..c * c], c, c)?,
+            work,
+        )
+    };
+    long(um, &gxy[..nc], t1, work)?;
+    long(wm, &gxy[nc..2 * nc], t2, work)?;
+    long(MatRef::row_major(&su[..], n, c)?, dgd, t3, work)?;
+    let (dare, daim) = dwcat[..2 * c * c].split_at_mut(c * c);
+    for ((o, &a), &b) in dare.iter_mut().zip(&*t1).zip(&*t2) {
+        *o += a + b;
+    }
+    for (((o, &a), &b), &d) in daim.iter_mut().zip(&*t1).zip(&*t2).zip(&*t3) {
+        *o += d - a + b;
+    }
+    let (dgx, dgy) = dgxy[..2 * nc].split_at(nc);
+    if s.grad_pattern_shared {
+        return spmm_add2(&s.grad_x_t, &s.grad_y_t, dgx, dgy, c, dxd, lddx);
+    }
     spmm(&s.grad_x_t, dgx, c, c, dxd, lddx, true)?;
-    spmm(&s.grad_y_t, dgy, c, c, dxd, lddx, true)?;
-    Ok(())
+    spmm(&s.grad_y_t, dgy, c, c, dxd, lddx, true)
 }

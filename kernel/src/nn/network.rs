@@ -243,7 +243,7 @@ impl<T: NnFloat> Tape<T> {
         let c = cfg.width;
         let h: usize = cfg.mlp_hidden.iter().sum();
         let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c).max(c);
-        let per_block = 3 * n * c + k * c + 2 * n * c + 4 * n * c + 3 * n * h;
+        let per_block = 3 * n * c + k * c + 2 * n * c + 4 * n * c + n * h;
         cfg.n_blocks * per_block
             + n * c
             + (n * c + k * c + 2 * n * c + 4 * n * c + 2 * n * c + 2 * n * hmax)
@@ -251,13 +251,13 @@ impl<T: NnFloat> Tape<T> {
             + 2 * n * c
     }
 
-    fn prepare(&mut self, cfg: &NetConfig, n: usize, k: usize, train: bool) {
+    fn prepare(&mut self, cfg: &NetConfig, n: usize, k: usize) {
         let c = cfg.width;
         if self.blocks.len() != cfg.n_blocks {
             self.blocks = vec![BlockTape::default(); cfg.n_blocks];
         }
         for b in &mut self.blocks {
-            b.prepare(n, k, c, &cfg.mlp_hidden, train);
+            b.prepare(n, k, c, &cfg.mlp_hidden);
         }
         let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c);
         self.scratch.prepare(n, k, c, hmax, self.threads);
@@ -374,7 +374,7 @@ impl<T: NnFloat> DiffusionNet<T> {
             });
         }
         let train = matches!(mode, Mode::Train { .. }) && cfg.dropout > 0.0;
-        tape.prepare(cfg, n, s.k, train);
+        tape.prepare(cfg, n, s.k);
         tape.mode = Some(mode);
         let p = &self.params;
         let lay = &self.layout;
@@ -509,7 +509,7 @@ impl<T: NnFloat> DiffusionNet<T> {
                 &lay.blocks[bi],
                 c,
                 &tape.blocks[bi],
-                train,
+                train.then_some(cfg.dropout),
                 &mut tape.scratch,
                 cur,
                 grads,

@@ -34,6 +34,21 @@ impl Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
+    /// The integer threshold of a dropout draw with drop probability `p`: see
+    /// [`keep`](Self::keep).
+    pub fn keep_threshold(p: f64) -> u64 {
+        // `uniform() >= p` ⟺ `(x >> 11) · 2⁻⁵³ >= p` ⟺ `(x >> 11) >= ⌈p · 2⁵³⌉` (the
+        // scaling by 2⁵³ is exact).
+        libm::ceil(p.clamp(0.0, 1.0) * (1u64 << 53) as f64) as u64
+    }
+
+    /// One dropout draw: whether the unit is kept, exactly `uniform() >= p` for the
+    /// `thr = keep_threshold(p)` (the same stream), without the conversion to float.
+    #[inline]
+    pub fn keep(&mut self, thr: u64) -> bool {
+        (self.next_u64() >> 11) >= thr
+    }
+
     /// Uniform in `[lo, hi)`.
     pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.uniform()
@@ -81,5 +96,21 @@ mod tests {
         s.sort();
         assert_eq!(s, (0..50).collect::<alloc::vec::Vec<_>>());
         assert_ne!(v, s);
+    }
+
+    #[test]
+    fn keep_is_uniform_at_least_p() {
+        for &p in &[0.0, 0.1, 0.5, 0.75, 1.0, 0.3333333333333333] {
+            let thr = Rng::keep_threshold(p);
+            let (mut a, mut b) = (Rng::new(9), Rng::new(9));
+            let mut kept = 0;
+            for _ in 0..20000 {
+                let k = a.keep(thr);
+                assert_eq!(k, b.uniform() >= p, "p = {p}");
+                kept += k as usize;
+            }
+            let frac = kept as f64 / 20000.0;
+            assert!((frac - (1.0 - p)).abs() < 0.02, "p = {p}: kept {frac}");
+        }
     }
 }

@@ -29,6 +29,9 @@ pub struct ShapeInput<T> {
     pub grad_x_t: Csr<T>,
     /// `∇_yᵀ`.
     pub grad_y_t: Csr<T>,
+    /// Whether `∇_x` and `∇_y` have one sparsity pattern (as the operators of
+    /// `duofm spectrum` do), so both apply in one pass ([`crate::nn::spmm::spmm_pair`]).
+    pub grad_pattern_shared: bool,
 }
 
 impl<T: NnFloat> ShapeInput<T> {
@@ -87,14 +90,18 @@ impl<T: NnFloat> ShapeInput<T> {
                 what: "operators converted to the network's precision (values too large)",
             });
         }
+        let (gxt, gyt) = (gx.adjoint(), gy.adjoint());
+        let grad_pattern_shared =
+            crate::nn::spmm::same_pattern(&gx, &gy) && crate::nn::spmm::same_pattern(&gxt, &gyt);
         Ok(ShapeInput {
+            grad_pattern_shared,
             n,
             k,
             evecs,
             evals: evals.iter().map(|&x| T::from_f64(x.max(0.0))).collect(),
             mass,
-            grad_x_t: gx.adjoint(),
-            grad_y_t: gy.adjoint(),
+            grad_x_t: gxt,
+            grad_y_t: gyt,
             grad_x: gx,
             grad_y: gy,
         })

@@ -1,11 +1,31 @@
 //! Sparse × dense products `Y (+)= A X` for a CSR matrix `A` and row-major `X` (`n × c`),
 //! used for the gradient operators (`∇_x x_d`, `∇_y x_d`) and their transposes in the
 //! backward pass. Each output row is a sum of scaled input rows, a loop the compiler
-//! vectorises over the `c` channels.
+//! vectorises over the `c` channels. [`spmm_pair`] and [`spmm_add2`] apply two matrices
+//! with one sparsity pattern (`∇_x` and `∇_y` share theirs) in one pass over it.
 
 use crate::error::{Error, Result};
 use crate::nn::NnFloat;
 use crate::sparse::Csr;
+
+fn check_operands<T: NnFloat>(
+    a: &Csr<T>,
+    x: &[T],
+    ldx: usize,
+    c: usize,
+    y: &[T],
+    ldy: usize,
+) -> Result<()> {
+    let (nr, nc) = (a.nrows(), a.ncols());
+    if (nc > 0 && x.len() < (nc - 1) * ldx + c) || (nr > 0 && y.len() < (nr - 1) * ldy + c) {
+        return Err(Error::ShapeMismatch {
+            what: "spmm operand",
+            expected: nc * c,
+            got: x.len(),
+        });
+    }
+    Ok(())
+}
 
 /// `y[i, :] (+)= Σ_j a_ij x[j, :]`; `x` has `a.ncols()` rows of width `c` (stride `ldx`),
 /// `y` has `a.nrows()` rows (stride `ldy`).
@@ -18,16 +38,9 @@ pub fn spmm<T: NnFloat>(
     ldy: usize,
     accumulate: bool,
 ) -> Result<()> {
-    let (nr, nc) = (a.nrows(), a.ncols());
-    if (nc > 0 && x.len() < (nc - 1) * ldx + c) || (nr > 0 && y.len() < (nr - 1) * ldy + c) {
-        return Err(Error::ShapeMismatch {
-            what: "spmm operand",
-            expected: nc * c,
-            got: x.len(),
-        });
-    }
+    check_operands(a, x, ldx, c, y, ldy)?;
     let (ip, ix, data) = (a.indptr(), a.indices(), a.data());
-    for i in 0..nr {
+    for i in 0..a.nrows() {
         let yi = &mut y[i * ldy..i * ldy + c];
         if !accumulate {
             yi.fill(T::ZERO);
@@ -41,4 +54,137 @@ pub fn spmm<T: NnFloat>(
         }
     }
     Ok(())
+}
+
+/// Whether two CSR matrices have the same shape and sparsity pattern (then
+/// [`spmm_pair`] applies both at once).
+pub fn same_pattern<T: crate::scalar::Scalar>(a: &Csr<T>, b: &Csr<T>) -> bool {
+    a.nrows() == b.nrows()
+        && a.ncols() == b.ncols()
+        && a.indptr() == b.indptr()
+        && a.indices() == b.indices()
+}
+
+/// Forward pair: `ya = A x`, `yb = B x` and `ys = ya + yb` in one pass over the shared
+/// pattern (`a` and `b` must satisfy [`same_pattern`]). `x` has stride `ldx`, the three
+/// outputs stride `c`.
+#[allow(clippy::too_many_arguments)]
+pub fn spmm_pair<T: NnFloat>(
+    a: &Csr<T>,
+    b: &Csr<T>,
+    x: &[T],
+    ldx: usize,
+    c: usize,
+    ya: &mut [T],
+    yb: &mut [T],
+    ys: &mut [T],
+) -> Result<()> {
+    if !same_pattern(a, b) {
+        return Err(Error::InvalidParameter {
+            what: "spmm_pair: the two matrices differ in sparsity pattern",
+        });
+    }
+    check_operands(a, x, ldx, c, ya, c)?;
+    check_operands(a, x, ldx, c, yb, c)?;
+    check_operands(a, x, ldx, c, ys, c)?;
+    let (ip, ix, da, db) = (a.indptr(), a.indices(), a.data(), b.data());
+    for i in 0..a.nrows() {
+        let r = i * c..i * c + c;
+        let (ra, rb) = (&mut ya[r.clone()], &mut yb[r.clone()]);
+        ra.fill(T::ZERO);
+        rb.fill(T::ZERO);
+        for p in ip[i]..ip[i + 1] {
+            let (va, vb) = (da[p], db[p]);
+            let xj = &x[ix[p] * ldx..ix[p] * ldx + c];
+            for ((oa, ob), &s) in ra.iter_mut().zip(rb.iter_mut()).zip(xj) {
+                *oa += va * s;
+                *ob += vb * s;
+            }
+        }
+        for ((o, &u), &v) in ys[r].iter_mut().zip(&*ra).zip(&*rb) {
+            *o = u + v;
+        }
+    }
+    Ok(())
+}
+
+/// Backward pair: `y += A xa + B xb` in one pass over the shared pattern (`a` and `b`
+/// must satisfy [`same_pattern`]). `xa`, `xb` have stride `c`, `y` stride `ldy`.
+#[allow(clippy::too_many_arguments)]
+pub fn spmm_add2<T: NnFloat>(
+    a: &Csr<T>,
+    b: &Csr<T>,
+    xa: &[T],
+    xb: &[T],
+    c: usize,
+    y: &mut [T],
+    ldy: usize,
+) -> Result<()> {
+    if !same_pattern(a, b) {
+        return Err(Error::InvalidParameter {
+            what: "spmm_add2: the two matrices differ in sparsity pattern",
+        });
+    }
+    check_operands(a, xa, c, c, y, ldy)?;
+    check_operands(a, xb, c, c, y, ldy)?;
+    let (ip, ix, da, db) = (a.indptr(), a.indices(), a.data(), b.data());
+    for i in 0..a.nrows() {
+        let yi = &mut y[i * ldy..i * ldy + c];
+        for p in ip[i]..ip[i + 1] {
+            let (va, vb, j) = (da[p], db[p], ix[p]);
+            let (xj, zj) = (&xa[j * c..j * c + c], &xb[j * c..j * c + c]);
+            for ((o, &s), &t) in yi.iter_mut().zip(xj).zip(zj) {
+                *o += va * s + vb * t;
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+    use alloc::vec::Vec;
+
+    #[test]
+    fn pairs_match_single_products() {
+        // 3 × 4 pattern shared by a and b.
+        let ip = vec![0, 2, 3, 5];
+        let ix = vec![0, 3, 1, 2, 3];
+        let a =
+            Csr::from_parts(3, 4, ip.clone(), ix.clone(), vec![1.0, -2.0, 0.5, 3.0, 1.5]).unwrap();
+        let b = Csr::from_parts(3, 4, ip, ix, vec![0.25, 4.0, -1.0, 2.0, -0.5]).unwrap();
+        let c = 3;
+        let x: Vec<f64> = (0..4 * c).map(|i| (i as f64 * 0.7).sin()).collect();
+        let z: Vec<f64> = (0..4 * c).map(|i| (i as f64 * 1.3).cos()).collect();
+        let (mut ra, mut rb) = (vec![0.0; 3 * c], vec![0.0; 3 * c]);
+        spmm(&a, &x, c, c, &mut ra, c, false).unwrap();
+        spmm(&b, &x, c, c, &mut rb, c, false).unwrap();
+        let (mut ya, mut yb, mut ys) = (vec![9.0; 3 * c], vec![9.0; 3 * c], vec![9.0; 3 * c]);
+        assert!(spmm_pair(&a, &b, &x, c, c, &mut ya, &mut yb, &mut [0.0; 2]).is_err());
+        spmm_pair(&a, &b, &x, c, c, &mut ya, &mut yb, &mut ys).unwrap();
+        assert_eq!(ya, ra);
+        assert_eq!(yb, rb);
+        for i in 0..3 * c {
+            assert_eq!(ys[i], ra[i] + rb[i]);
+        }
+        // y += A x + B z against two accumulating products (4 × 3 outputs: the transposes).
+        let (at, bt) = (a.adjoint(), b.adjoint());
+        let x3: Vec<f64> = x[..3 * c].to_vec();
+        let z3: Vec<f64> = z[..3 * c].to_vec();
+        let mut want = vec![0.5; 4 * c];
+        spmm(&at, &x3, c, c, &mut want, c, true).unwrap();
+        spmm(&bt, &z3, c, c, &mut want, c, true).unwrap();
+        let mut got = vec![0.5; 4 * c];
+        spmm_add2(&at, &bt, &x3, &z3, c, &mut got, c).unwrap();
+        for i in 0..4 * c {
+            assert!((got[i] - want[i]).abs() < 1e-14);
+        }
+        // A different pattern is refused.
+        let d = Csr::from_parts(3, 4, vec![0, 1, 3, 5], vec![0, 1, 3, 2, 3], vec![1.0; 5]).unwrap();
+        assert!(!same_pattern(&a, &d));
+        assert!(spmm_pair(&a, &d, &x, c, c, &mut ya, &mut yb, &mut ys).is_err());
+        assert!(spmm_add2(&a, &d, &x3, &z3, c, &mut ya, c).is_err());
+    }
 }
