@@ -156,6 +156,14 @@ impl<'a, T: Copy> MatMut<'a, T> {
 /// elements and `acc` `MR·NR`, and the CPU must support the kernel's instructions.
 pub type MicroKernel<T> = unsafe fn(usize, *const T, usize, usize, *const T, *mut T);
 
+/// A micro-kernel that writes its tile straight into `C`:
+/// `(kc, a, rsa, csa, b, c, ldc, alpha, beta)` sets `c[i·ldc + j] ← α·tile[i][j] + β·c[i·ldc + j]`
+/// for the whole `MR × NR` tile (with `β = 0`, `C` is not read).
+///
+/// # Safety
+/// As [`MicroKernel`], and every `c[i·ldc + j]` (`i < MR`, `j < NR`) must be writable.
+pub type FusedKernel<T> = unsafe fn(usize, *const T, usize, usize, *const T, *mut T, usize, T, T);
+
 /// A micro-kernel and its tile shape.
 #[derive(Clone, Copy)]
 pub struct Kernel<T> {
@@ -167,6 +175,9 @@ pub struct Kernel<T> {
     pub f: MicroKernel<T>,
     /// Name of the instruction set (for reports).
     pub isa: &'static str,
+    /// The same kernel updating `C` in place, used for full tiles (saves the round trip
+    /// through the accumulator buffer), where the instruction set has one.
+    pub fused: Option<FusedKernel<T>>,
 }
 
 /// Scalars the packed GEMM is implemented for.
@@ -319,14 +330,36 @@ pub fn gemm_with<T: GemmScalar>(
                         } else {
                             (ap[((ir - full) / mr) * mr * kc..].as_ptr(), 1, mr)
                         };
+                        let row0 = ic + ir;
+                        let col0 = jc + jr;
+                        if let (Some(fk), true) = (kernel.fused, mr_eff == mr && nr_eff == nr) {
+                            let ctile = &mut cdata[row0 * ld + col0..];
+                            // SAFETY: as below for A and B; the full tile lies in C
+                            // (row0 + mr ≤ m, col0 + nr ≤ n, so its last element
+                            // (row0+mr−1)·ld + col0+nr−1 is within the view checked at
+                            // construction), and the kernel was selected for this CPU.
+                            unsafe {
+                                fk(
+                                    kc,
+                                    aptr,
+                                    rsa,
+                                    csa,
+                                    bpanel.as_ptr(),
+                                    ctile.as_mut_ptr(),
+                                    ld,
+                                    alpha,
+                                    beta_eff,
+                                )
+                            };
+                            ir += mr;
+                            continue;
+                        }
                         // SAFETY: A is either in bounds in place (above) or a packed panel
                         // of kc·mr elements (zero-padded); the B panel holds kc·nr packed
                         // elements and `acc` mr·nr; the kernel was selected for this CPU.
                         unsafe {
                             (kernel.f)(kc, aptr, rsa, csa, bpanel.as_ptr(), acc.as_mut_ptr())
                         };
-                        let row0 = ic + ir;
-                        let col0 = jc + jr;
                         for i in 0..mr_eff {
                             let crow = &mut cdata[(row0 + i) * ld + col0..][..nr_eff];
                             let arow = &acc[i * nr..i * nr + nr_eff];
@@ -477,7 +510,7 @@ unsafe fn kernel_portable<T: Real>(
 mod x86 {
     use core::arch::x86_64::*;
 
-    /// AVX-512F `12 × 32` kernel.
+    /// AVX-512F `12 × 32` kernel (into the accumulator tile).
     ///
     /// # Safety
     /// See [`super::MicroKernel`]; the CPU must support AVX-512F.
@@ -490,7 +523,34 @@ mod x86 {
         b: *const f32,
         acc: *mut f32,
     ) {
+        // SAFETY: acc holds the 12 × 32 tile with row stride 32; β = 0 does not read it.
+        unsafe { kernel_avx512_fused(kc, a, rsa, csa, b, acc, 32, 1.0, 0.0) }
+    }
+
+    /// AVX-512F `12 × 32` kernel updating `C` in place (`C ← α·tile + β·C`).
+    ///
+    /// # Safety
+    /// See [`super::FusedKernel`]; the CPU must support AVX-512F.
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn kernel_avx512_fused(
+        kc: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        c: *mut f32,
+        ldc: usize,
+        alpha: f32,
+        beta: f32,
+    ) {
         const MR: usize = 12;
+        // The tile of C is needed only at the end: start fetching it now.
+        for i in 0..MR {
+            let row = c.wrapping_add(i * ldc) as *const i8;
+            _mm_prefetch::<_MM_HINT_T0>(row);
+            _mm_prefetch::<_MM_HINT_T0>(row.wrapping_add(64));
+        }
         let mut c0 = [_mm512_setzero_ps(); MR];
         let mut c1 = [_mm512_setzero_ps(); MR];
         let (mut a, mut b) = (a, b);
@@ -510,11 +570,23 @@ mod x86 {
                 b = b.add(32);
             }
         }
-        for i in 0..MR {
-            // SAFETY: acc holds 12·32 elements.
-            unsafe {
-                _mm512_storeu_ps(acc.add(i * 32), c0[i]);
-                _mm512_storeu_ps(acc.add(i * 32 + 16), c1[i]);
+        let va = _mm512_set1_ps(alpha);
+        // SAFETY: the caller guarantees the 12 × 32 tile at `c` (stride ldc) writable.
+        unsafe {
+            if beta == 0.0 {
+                for i in 0..MR {
+                    let p = c.add(i * ldc);
+                    _mm512_storeu_ps(p, _mm512_mul_ps(va, c0[i]));
+                    _mm512_storeu_ps(p.add(16), _mm512_mul_ps(va, c1[i]));
+                }
+            } else {
+                let vb = _mm512_set1_ps(beta);
+                for i in 0..MR {
+                    let p = c.add(i * ldc);
+                    let (o0, o1) = (_mm512_loadu_ps(p), _mm512_loadu_ps(p.add(16)));
+                    _mm512_storeu_ps(p, _mm512_fmadd_ps(va, c0[i], _mm512_mul_ps(vb, o0)));
+                    _mm512_storeu_ps(p.add(16), _mm512_fmadd_ps(va, c1[i], _mm512_mul_ps(vb, o1)));
+                }
             }
         }
     }
@@ -561,7 +633,7 @@ mod x86 {
         }
     }
 
-    /// AVX-512F `12 × 16` kernel for `f64`.
+    /// AVX-512F `12 × 16` kernel for `f64` (into the accumulator tile).
     ///
     /// # Safety
     /// See [`super::MicroKernel`]; the CPU must support AVX-512F.
@@ -574,7 +646,33 @@ mod x86 {
         b: *const f64,
         acc: *mut f64,
     ) {
+        // SAFETY: acc holds the 12 × 16 tile with row stride 16; β = 0 does not read it.
+        unsafe { kernel_avx512_f64_fused(kc, a, rsa, csa, b, acc, 16, 1.0, 0.0) }
+    }
+
+    /// AVX-512F `12 × 16` kernel for `f64` updating `C` in place (`C ← α·tile + β·C`).
+    ///
+    /// # Safety
+    /// See [`super::FusedKernel`]; the CPU must support AVX-512F.
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn kernel_avx512_f64_fused(
+        kc: usize,
+        a: *const f64,
+        rsa: usize,
+        csa: usize,
+        b: *const f64,
+        c: *mut f64,
+        ldc: usize,
+        alpha: f64,
+        beta: f64,
+    ) {
         const MR: usize = 12;
+        for i in 0..MR {
+            let row = c.wrapping_add(i * ldc) as *const i8;
+            _mm_prefetch::<_MM_HINT_T0>(row);
+            _mm_prefetch::<_MM_HINT_T0>(row.wrapping_add(64));
+        }
         let mut c0 = [_mm512_setzero_pd(); MR];
         let mut c1 = [_mm512_setzero_pd(); MR];
         let (mut a, mut b) = (a, b);
@@ -592,11 +690,23 @@ mod x86 {
                 b = b.add(16);
             }
         }
-        for i in 0..MR {
-            // SAFETY: acc holds 12·16 elements.
-            unsafe {
-                _mm512_storeu_pd(acc.add(i * 16), c0[i]);
-                _mm512_storeu_pd(acc.add(i * 16 + 8), c1[i]);
+        let va = _mm512_set1_pd(alpha);
+        // SAFETY: the caller guarantees the 12 × 16 tile at `c` (stride ldc) writable.
+        unsafe {
+            if beta == 0.0 {
+                for i in 0..MR {
+                    let p = c.add(i * ldc);
+                    _mm512_storeu_pd(p, _mm512_mul_pd(va, c0[i]));
+                    _mm512_storeu_pd(p.add(8), _mm512_mul_pd(va, c1[i]));
+                }
+            } else {
+                let vb = _mm512_set1_pd(beta);
+                for i in 0..MR {
+                    let p = c.add(i * ldc);
+                    let (o0, o1) = (_mm512_loadu_pd(p), _mm512_loadu_pd(p.add(8)));
+                    _mm512_storeu_pd(p, _mm512_fmadd_pd(va, c0[i], _mm512_mul_pd(vb, o0)));
+                    _mm512_storeu_pd(p.add(8), _mm512_fmadd_pd(va, c1[i], _mm512_mul_pd(vb, o1)));
+                }
             }
         }
     }
@@ -733,6 +843,7 @@ fn portable<T: Real>() -> Kernel<T> {
         nr: 4,
         f: kernel_portable::<T>,
         isa: "portable",
+        fused: None,
     }
 }
 
@@ -757,6 +868,7 @@ fn f32_kernels() -> alloc::vec::Vec<Kernel<f32>> {
                 nr: 32,
                 f: x86::kernel_avx512 as MicroKernel<f32>,
                 isa: "avx512f",
+                fused: Some(x86::kernel_avx512_fused as FusedKernel<f32>),
             });
         }
         if avx2 {
@@ -765,6 +877,7 @@ fn f32_kernels() -> alloc::vec::Vec<Kernel<f32>> {
                 nr: 16,
                 f: x86::kernel_avx2 as MicroKernel<f32>,
                 isa: "avx2+fma",
+                fused: None,
             });
         }
     }
@@ -774,6 +887,7 @@ fn f32_kernels() -> alloc::vec::Vec<Kernel<f32>> {
         nr: 8,
         f: wasm::kernel_simd128 as MicroKernel<f32>,
         isa: "wasm-simd128",
+        fused: None,
     });
     v.push(portable());
     v
@@ -791,6 +905,7 @@ impl GemmScalar for f32 {
                         nr: 32,
                         f: x86::kernel_avx512 as MicroKernel<f32>,
                         isa: "avx512f",
+                        fused: Some(x86::kernel_avx512_fused as FusedKernel<f32>),
                     };
                 }
                 if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -799,6 +914,7 @@ impl GemmScalar for f32 {
                         nr: 16,
                         f: x86::kernel_avx2 as MicroKernel<f32>,
                         isa: "avx2+fma",
+                        fused: None,
                     };
                 }
             }
@@ -832,6 +948,7 @@ fn f64_kernels() -> alloc::vec::Vec<Kernel<f64>> {
                 nr: 16,
                 f: x86::kernel_avx512_f64 as MicroKernel<f64>,
                 isa: "avx512f",
+                fused: Some(x86::kernel_avx512_f64_fused as FusedKernel<f64>),
             });
         }
         if avx2 {
@@ -840,6 +957,7 @@ fn f64_kernels() -> alloc::vec::Vec<Kernel<f64>> {
                 nr: 8,
                 f: x86::kernel_avx2_f64 as MicroKernel<f64>,
                 isa: "avx2+fma",
+                fused: None,
             });
         }
     }
@@ -849,6 +967,7 @@ fn f64_kernels() -> alloc::vec::Vec<Kernel<f64>> {
         nr: 4,
         f: wasm::kernel_simd128_f64 as MicroKernel<f64>,
         isa: "wasm-simd128",
+        fused: None,
     });
     v.push(portable());
     v
@@ -864,6 +983,7 @@ impl GemmScalar for f64 {
                     nr: 16,
                     f: x86::kernel_avx512_f64 as MicroKernel<f64>,
                     isa: "avx512f",
+                    fused: Some(x86::kernel_avx512_f64_fused as FusedKernel<f64>),
                 };
             }
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -872,6 +992,7 @@ impl GemmScalar for f64 {
                     nr: 8,
                     f: x86::kernel_avx2_f64 as MicroKernel<f64>,
                     isa: "avx2+fma",
+                    fused: None,
                 };
             }
         }
