@@ -13,8 +13,13 @@ Rows (milliseconds, best of REPS):
     the DiffusionNet issue;
   * a full training step: both networks, C and Q layers, loss, backward, Adam.
 
-Usage:  python3 scripts/bench/train_step_vs_torch.py [A.off B.off] [--reps N] [--model M]
-        [--flush-denormal]   (PyTorch with torch.set_flush_denormal(True); default off, as
+The machine is a shared VM whose speed drifts by ±15 % within minutes, so the two sides
+run in ROUNDS interleaved rounds (the order alternates: PyTorch first in odd rounds,
+duofm first in even ones); each round gives a ratio, and the table reports every round's
+ratio and their median.
+
+Usage:  python3 scripts/bench/train_step_vs_torch.py [A.off B.off] [--reps N] [--rounds R]
+        [--model M] [--flush-denormal]   (defaults: 5 reps, 3 rounds)   (PyTorch with torch.set_flush_denormal(True); default off, as
         PyTorch's own default)
         (--model: both sides start from these weights, e.g. models/duofm-faust.safetensors,
         instead of a fresh initialisation)
@@ -58,6 +63,10 @@ def main():
     if "--reps" in sys.argv:
         reps = int(sys.argv[sys.argv.index("--reps") + 1])
         args = [a for a in args if a != str(reps)]
+    rounds = 3
+    if "--rounds" in sys.argv:
+        rounds = int(sys.argv[sys.argv.index("--rounds") + 1])
+        args = [a for a in args if a != str(rounds)]
     model = None
     if "--model" in sys.argv:
         model = os.path.abspath(sys.argv[sys.argv.index("--model") + 1])
@@ -109,39 +118,57 @@ def main():
         out["loss"].backward()
         opt.step()
 
-    t_eval = best(eval_fwd, reps)
-    t_fb = best(fb_both, reps)
-    t_step = best(step, reps)
-
     env = dict(os.environ)
     if model:
         env["DUOFM_MODEL"] = model
-    bench = subprocess.run(
-        ["cargo", "bench", "--quiet", "--bench", "train_step", "--", npz[0], npz[1], str(reps)],
-        cwd=ROOT, check=True, capture_output=True, text=True, env=env).stdout
-    print(bench)
-
-    def grab(label):
-        m = re.search(re.escape(label) + r"\s+([0-9.]+) ms", bench)
-        return float(m.group(1))
-
-    ours = {
-        "eval forward (A)": grab("eval forward (A), 2 threads"),
-        "fwd+bwd A and B, no map layers": grab("forward+backward (A and B, 2 threads, no map layers)"),
-        "full training step": grab("training step, 2 threads"),
+    labels = {
+        "eval forward (A)": "eval forward (A), 2 threads",
+        "fwd+bwd A and B, no map layers": "forward+backward (A and B, 2 threads, no map layers)",
+        "full training step": "training step, 2 threads",
     }
-    theirs = {
-        "eval forward (A)": t_eval,
-        "fwd+bwd A and B, no map layers": t_fb,
-        "full training step": t_step,
-    }
+
+    def run_torch():
+        return {
+            "eval forward (A)": best(eval_fwd, reps),
+            "fwd+bwd A and B, no map layers": best(fb_both, reps),
+            "full training step": best(step, reps),
+        }
+
+    def run_ours():
+        bench = subprocess.run(
+            ["cargo", "bench", "--quiet", "--bench", "train_step", "--", npz[0], npz[1],
+             str(reps)],
+            cwd=ROOT, check=True, capture_output=True, text=True, env=env).stdout
+        print(bench, flush=True)
+        out = {}
+        for k, label in labels.items():
+            m = re.search(re.escape(label) + r"\s+([0-9.]+) ms", bench)
+            out[k] = float(m.group(1))
+        return out
+
+    results = []
+    for r in range(rounds):
+        if r % 2 == 0:
+            theirs = run_torch()
+            ours = run_ours()
+        else:
+            ours = run_ours()
+            theirs = run_torch()
+        results.append((ours, theirs))
+        print("round %d: " % (r + 1) + "; ".join(
+            "%s %.1f / %.1f ms (%.2f×)" % (k, ours[k], theirs[k], theirs[k] / ours[k])
+            for k in labels), flush=True)
+
     print("torch %s, %d threads; shapes %d and %d vertices; weights: %s" % (
         torch.__version__, torch.get_num_threads(), xa.shape[0], xb.shape[0],
         model or "fresh initialisation") + ("; PyTorch flushes denormals" if flush else ""))
-    print("| | duofm (ms) | PyTorch CPU (ms) | speed-up |")
-    print("|---|---|---|---|")
-    for k in ours:
-        print("| %s | %.1f | %.1f | %.2f× |" % (k, ours[k], theirs[k], theirs[k] / ours[k]))
+    print("| | " + " | ".join("round %d: duofm / PyTorch ms" % (r + 1) for r in range(rounds))
+          + " | median speed-up |")
+    print("|---|" + "---|" * rounds + "---|")
+    for k in labels:
+        cells = ["%.1f / %.1f (%.2f×)" % (o[k], t[k], t[k] / o[k]) for o, t in results]
+        med = float(np.median([t[k] / o[k] for o, t in results]))
+        print("| %s | %s | **%.2f×** |" % (k, " | ".join(cells), med))
 
 
 if __name__ == "__main__":

@@ -156,13 +156,17 @@ impl<'a, T: Copy> MatMut<'a, T> {
 /// elements and `acc` `MR·NR`, and the CPU must support the kernel's instructions.
 pub type MicroKernel<T> = unsafe fn(usize, *const T, usize, usize, *const T, *mut T);
 
-/// A micro-kernel that writes its tile straight into `C`:
-/// `(kc, a, rsa, csa, b, c, ldc, alpha, beta)` sets `c[i·ldc + j] ← α·tile[i][j] + β·c[i·ldc + j]`
-/// for the whole `MR × NR` tile (with `β = 0`, `C` is not read).
+/// A micro-kernel that reads `B` with any row stride and writes its tile straight into
+/// `C`: `(kc, a, rsa, csa, b, ldb, c, ldc, alpha, beta)` multiplies the `MR × kc` panel of
+/// `A` by the `kc × NR` panel `b[p·ldb + j]` and sets
+/// `c[i·ldc + j] ← α·tile[i][j] + β·c[i·ldc + j]` for the whole tile (with `β = 0`, `C` is
+/// not read). A row-major `B` is thus read in place, without packing.
 ///
 /// # Safety
-/// As [`MicroKernel`], and every `c[i·ldc + j]` (`i < MR`, `j < NR`) must be writable.
-pub type FusedKernel<T> = unsafe fn(usize, *const T, usize, usize, *const T, *mut T, usize, T, T);
+/// As [`MicroKernel`] with `b[p·ldb + j]` readable (`p < kc`, `j < NR`), and every
+/// `c[i·ldc + j]` (`i < MR`, `j < NR`) writable.
+pub type FusedKernel<T> =
+    unsafe fn(usize, *const T, usize, usize, *const T, usize, *mut T, usize, T, T);
 
 /// A micro-kernel and its tile shape.
 #[derive(Clone, Copy)]
@@ -295,13 +299,23 @@ pub fn gemm_with<T: GemmScalar>(
     let (ap, rest) = work.split_at_mut(MC * KC);
     let (bp, rest) = rest.split_at_mut(KC * NC);
     let acc = &mut rest[..mr * nr];
+    // With a fused kernel, a `B` with unit column stride is read in place (full panels
+    // of `nr` columns; only the last, partial panel is packed) when few row panels of `A`
+    // reuse it (`m ≤ MC`, the long products `AᵀB` of weight gradients and spectral
+    // projections, whose `B` is large): there the copy costs more than it saves. With
+    // many row panels the packed, contiguous panel is worth its copy (a strided panel
+    // maps onto few L1 sets).
+    let b_direct = kernel.fused.is_some() && b.cs == 1 && m <= MC;
     let mut jc = 0;
     while jc < n {
         let nc = NC.min(n - jc);
+        let bfull = if b_direct { nc - nc % nr } else { 0 };
         let mut pc = 0;
         while pc < k {
             let kc = KC.min(k - pc);
-            pack_b(&b, pc, kc, jc, nc, nr, bp);
+            if bfull < nc {
+                pack_b(&b, pc, kc, jc + bfull, nc - bfull, nr, bp);
+            }
             let beta_eff = if pc == 0 { beta } else { T::ONE };
             // A full row panel of an operand with a unit stride is read in place; only
             // other layouts and the last, partial panel are packed.
@@ -318,7 +332,14 @@ pub fn gemm_with<T: GemmScalar>(
                 let mut jr = 0;
                 while jr < nc {
                     let nr_eff = nr.min(nc - jr);
-                    let bpanel = &bp[(jr / nr) * nr * kc..];
+                    let (bptr, ldb) = if jr < bfull {
+                        // SAFETY: rows pc..pc+kc and columns jc+jr..jc+jr+nr of B are
+                        // within the view checked at construction.
+                        let off = pc * b.rs + jc + jr;
+                        (unsafe { b.data.as_ptr().add(off) }, b.rs)
+                    } else {
+                        (bp[((jr - bfull) / nr) * nr * kc..].as_ptr(), nr)
+                    };
                     let mut ir = 0;
                     while ir < mc {
                         let mr_eff = mr.min(mc - ir);
@@ -332,34 +353,53 @@ pub fn gemm_with<T: GemmScalar>(
                         };
                         let row0 = ic + ir;
                         let col0 = jc + jr;
-                        if let (Some(fk), true) = (kernel.fused, mr_eff == mr && nr_eff == nr) {
-                            let ctile = &mut cdata[row0 * ld + col0..];
-                            // SAFETY: as below for A and B; the full tile lies in C
-                            // (row0 + mr ≤ m, col0 + nr ≤ n, so its last element
-                            // (row0+mr−1)·ld + col0+nr−1 is within the view checked at
-                            // construction), and the kernel was selected for this CPU.
-                            unsafe {
+                        let whole = mr_eff == mr && nr_eff == nr;
+                        match kernel.fused {
+                            Some(fk) if whole => {
+                                let ctile = &mut cdata[row0 * ld + col0..];
+                                // SAFETY: A as below; B in place (above) or packed; the
+                                // full tile lies in C (row0 + mr ≤ m, col0 + nr ≤ n, so
+                                // its last element (row0+mr−1)·ld + col0+nr−1 is within
+                                // the view checked at construction); the kernel was
+                                // selected for this CPU.
+                                unsafe {
+                                    fk(
+                                        kc,
+                                        aptr,
+                                        rsa,
+                                        csa,
+                                        bptr,
+                                        ldb,
+                                        ctile.as_mut_ptr(),
+                                        ld,
+                                        alpha,
+                                        beta_eff,
+                                    )
+                                };
+                                ir += mr;
+                                continue;
+                            }
+                            // SAFETY: as above, into the mr·nr accumulator tile.
+                            Some(fk) => unsafe {
                                 fk(
                                     kc,
                                     aptr,
                                     rsa,
                                     csa,
-                                    bpanel.as_ptr(),
-                                    ctile.as_mut_ptr(),
-                                    ld,
-                                    alpha,
-                                    beta_eff,
+                                    bptr,
+                                    ldb,
+                                    acc.as_mut_ptr(),
+                                    nr,
+                                    T::ONE,
+                                    T::ZERO,
                                 )
-                            };
-                            ir += mr;
-                            continue;
+                            },
+                            // SAFETY: A is either in bounds in place (above) or a packed
+                            // panel of kc·mr elements (zero-padded); B is packed (kc·nr
+                            // elements, `ldb = nr`) and `acc` holds mr·nr; the kernel
+                            // was selected for this CPU.
+                            None => unsafe { (kernel.f)(kc, aptr, rsa, csa, bptr, acc.as_mut_ptr()) },
                         }
-                        // SAFETY: A is either in bounds in place (above) or a packed panel
-                        // of kc·mr elements (zero-padded); the B panel holds kc·nr packed
-                        // elements and `acc` mr·nr; the kernel was selected for this CPU.
-                        unsafe {
-                            (kernel.f)(kc, aptr, rsa, csa, bpanel.as_ptr(), acc.as_mut_ptr())
-                        };
                         for i in 0..mr_eff {
                             let crow = &mut cdata[(row0 + i) * ld + col0..][..nr_eff];
                             let arow = &acc[i * nr..i * nr + nr_eff];
@@ -412,6 +452,18 @@ fn pack_a<T: Real>(
                     panel[p * mr + i] = v;
                 }
             }
+        } else if a.rs == 1 {
+            // Column-major A (a transposed view): each step p copies h contiguous values
+            // and pads the rest of the panel row.
+            for p in 0..kc {
+                let base = (pc + p) * a.cs + ic + ir;
+                let dst = &mut panel[p * mr..p * mr + mr];
+                dst[..h].copy_from_slice(&a.data[base..base + h]);
+                dst[h..].fill(T::ZERO);
+            }
+            o += mr * kc;
+            ir += mr;
+            continue;
         } else {
             for p in 0..kc {
                 let base = (pc + p) * a.cs + (ic + ir) * a.rs;
@@ -524,7 +576,7 @@ mod x86 {
         acc: *mut f32,
     ) {
         // SAFETY: acc holds the 12 × 32 tile with row stride 32; β = 0 does not read it.
-        unsafe { kernel_avx512_fused(kc, a, rsa, csa, b, acc, 32, 1.0, 0.0) }
+        unsafe { kernel_avx512_fused(kc, a, rsa, csa, b, 32, acc, 32, 1.0, 0.0) }
     }
 
     /// AVX-512F `12 × 32` kernel updating `C` in place (`C ← α·tile + β·C`).
@@ -539,6 +591,7 @@ mod x86 {
         rsa: usize,
         csa: usize,
         b: *const f32,
+        ldb: usize,
         c: *mut f32,
         ldc: usize,
         alpha: f32,
@@ -555,7 +608,7 @@ mod x86 {
         let mut c1 = [_mm512_setzero_ps(); MR];
         let (mut a, mut b) = (a, b);
         for _ in 0..kc {
-            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·32 of `b`.
+            // SAFETY: the caller guarantees a[i·rsa + p·csa] and b[p·ldb + j] readable.
             unsafe {
                 let b0 = _mm512_loadu_ps(b);
                 let b1 = _mm512_loadu_ps(b.add(16));
@@ -567,7 +620,8 @@ mod x86 {
                 // After the last step `a` may point past A's allocation (an in-place
                 // column panel): `add` would be undefined behaviour there (miri).
                 a = a.wrapping_add(csa);
-                b = b.add(32);
+                // Past the last row `b` may point beyond B (read in place).
+                b = b.wrapping_add(ldb);
             }
         }
         let va = _mm512_set1_ps(alpha);
@@ -647,7 +701,7 @@ mod x86 {
         acc: *mut f64,
     ) {
         // SAFETY: acc holds the 12 × 16 tile with row stride 16; β = 0 does not read it.
-        unsafe { kernel_avx512_f64_fused(kc, a, rsa, csa, b, acc, 16, 1.0, 0.0) }
+        unsafe { kernel_avx512_f64_fused(kc, a, rsa, csa, b, 16, acc, 16, 1.0, 0.0) }
     }
 
     /// AVX-512F `12 × 16` kernel for `f64` updating `C` in place (`C ← α·tile + β·C`).
@@ -662,6 +716,7 @@ mod x86 {
         rsa: usize,
         csa: usize,
         b: *const f64,
+        ldb: usize,
         c: *mut f64,
         ldc: usize,
         alpha: f64,
@@ -687,7 +742,7 @@ mod x86 {
                     c1[i] = _mm512_fmadd_pd(ai, b1, c1[i]);
                 }
                 a = a.wrapping_add(csa);
-                b = b.add(16);
+                b = b.wrapping_add(ldb);
             }
         }
         let va = _mm512_set1_pd(alpha);
@@ -1032,6 +1087,8 @@ mod tests {
                 (13, 300, 33),
                 (200, 17, 40),
                 (37, 513, 130),
+                // More columns than one packed block (NC), so B is read in two blocks.
+                (13, 20, 1030),
                 (3, 0, 4),
             ]
         };
