@@ -145,7 +145,7 @@ fn fmap_layers_and_loss_match_torch() {
     // S = pinv(Ψ) G_c.
     let pa = pair_shape(&sa, &p);
     let pb = pair_shape(&sb, &p);
-    let e = crel(&pa.s, &r["S_a"].to_c128().unwrap());
+    let e = crel(&pa.s(), &r["S_a"].to_c128().unwrap());
     println!("S_a: {e:.2e}");
     assert!(e < 1e-10);
     let mut tapes = [Tape::new(), Tape::new()];

@@ -11,7 +11,7 @@ use alloc::vec::Vec;
 
 use crate::descriptors::{wks, WksParams};
 use crate::error::{Error, Result};
-use crate::fmap::{pair_loss, spectral_gradient, FmapParams, PairShape};
+use crate::fmap::{pair_loss_with, spectral_gradient, FmapParams, PairShape};
 use crate::io::shape_npz::ShapeData;
 use crate::nn::{Adam, DiffusionNet, Mode, ShapeInput, Tape};
 
@@ -93,6 +93,9 @@ pub struct Trainer {
     /// Run the two shapes on two threads (needs the `parallel` feature).
     pub parallel: bool,
     sides: [Side; 2],
+    /// GEMM workspace of the map layers (two workspaces when `parallel`: the projections
+    /// then use both threads).
+    fmap_work: Vec<f64>,
 }
 
 fn run_side(net: &DiffusionNet<f32>, s: &TrainShape, mode: Mode, side: &mut Side) -> Result<()> {
@@ -131,6 +134,7 @@ impl Trainer {
             fmap,
             parallel: cfg!(feature = "parallel"),
             sides: [side(), side()],
+            fmap_work: Vec::new(),
         }
     }
 
@@ -180,7 +184,20 @@ impl Trainer {
         } else {
             None
         };
-        let o = pair_loss(&a.pair, &b.pair, &s0.out64, &s1.out64, d, &self.fmap, grads)?;
+        let ws = crate::dense::gemm_req() * if self.parallel { 2 } else { 1 };
+        if self.fmap_work.len() != ws {
+            self.fmap_work.resize(ws, 0.0);
+        }
+        let o = pair_loss_with(
+            &a.pair,
+            &b.pair,
+            &s0.out64,
+            &s1.out64,
+            d,
+            &self.fmap,
+            grads,
+            &mut self.fmap_work,
+        )?;
         if with_grad {
             for side in &mut self.sides {
                 side.gf.clear();

@@ -398,7 +398,9 @@ pub fn gemm_with<T: GemmScalar>(
                             // panel of kc·mr elements (zero-padded); B is packed (kc·nr
                             // elements, `ldb = nr`) and `acc` holds mr·nr; the kernel
                             // was selected for this CPU.
-                            None => unsafe { (kernel.f)(kc, aptr, rsa, csa, bptr, acc.as_mut_ptr()) },
+                            None => unsafe {
+                                (kernel.f)(kc, aptr, rsa, csa, bptr, acc.as_mut_ptr())
+                            },
                         }
                         for i in 0..mr_eff {
                             let crow = &mut cdata[(row0 + i) * ld + col0..][..nr_eff];

@@ -7,10 +7,16 @@
 //! ```
 //! The backward pass runs the chain in reverse: `G_F₁ = M₁ Φ₁ G_A + Re(S₁ᴴ G_{A_Q})` and the
 //! same for shape 2. Everything here is `f64`/complex128 (the maps are small).
+//!
+//! Both projections are one product: with the stacked basis `P = [MΦ | (Re S)ᵀ | (Im S)ᵀ]`
+//! (`n × (k + 2k_Q)`), `PᵀF` holds `A` and the real and imaginary parts of `A_Q`, and the
+//! backward pass is `G_F = P [G_A; Re G_{A_Q}; Im G_{A_Q}]` (since
+//! `Re(Sᴴ G) = (Re S)ᵀ Re G + (Im S)ᵀ Im G`): two GEMMs per shape and pass.
 
 use alloc::vec;
 use alloc::vec::Vec;
 
+use crate::dense::{gemm, gemm_req, MatMut, MatRef};
 use crate::error::{Error, Result};
 use crate::fmap::loss::orthogonality;
 use crate::fmap::mask::resolvent_mask;
@@ -52,20 +58,24 @@ impl Default for FmapParams {
 pub struct PairShape {
     /// Vertices.
     pub n: usize,
-    /// `Φ[:, :k]`, `n × k` row-major.
-    pub phi: Vec<f64>,
+    /// Size `k` of the scalar basis.
+    pub k: usize,
+    /// Size `k_Q` of the complex basis (0 without `Q`).
+    pub kq: usize,
+    /// The stacked basis `[M Φ[:, :k] | (Re S)ᵀ | (Im S)ᵀ]`, `n × (k + 2k_Q)` row-major,
+    /// with `S = pinv(Ψ) G_c` (`k_Q × n`).
+    pub basis: Vec<f64>,
     /// `λ[:k]`.
     pub evals: Vec<f64>,
     /// Lumped mass.
     pub mass: Vec<f64>,
-    /// `S = pinv(Ψ) G_c`, `k_Q × n` (empty without `Q`).
-    pub s: Vec<Complex64>,
     /// Connection-Laplacian eigenvalues (`k_Q`).
     pub cevals: Vec<f64>,
 }
 
 impl PairShape {
-    /// Builds from the full spectra (`evecs` is `n × k_all`, `k_all ≥ k`).
+    /// Builds from the full spectra (`evecs` is `n × k_all`, `k_all ≥ k`) and `S`
+    /// (`k_Q × n` row-major, or empty when `p.kq = 0`).
     pub fn new(
         evecs: &[f64],
         evals: &[f64],
@@ -90,83 +100,85 @@ impl PairShape {
                 got: cevals.len(),
             });
         }
-        let mut phi = vec![0.0; n * p.k];
+        let (k, kq) = (p.k, p.kq);
+        let w = k + 2 * kq;
+        let mut basis = vec![0.0; n * w];
         for i in 0..n {
-            phi[i * p.k..(i + 1) * p.k].copy_from_slice(&evecs[i * kall..i * kall + p.k]);
+            let row = &mut basis[i * w..(i + 1) * w];
+            for (o, &v) in row[..k].iter_mut().zip(&evecs[i * kall..i * kall + k]) {
+                *o = mass[i] * v;
+            }
+            for q in 0..kq {
+                let z = s[q * n + i];
+                row[k + q] = z.re;
+                row[k + kq + q] = z.im;
+            }
         }
-        let s = if p.kq > 0 {
-            s[..p.kq * n].to_vec()
-        } else {
-            Vec::new()
-        };
         Ok(PairShape {
             n,
-            phi,
-            evals: evals[..p.k].to_vec(),
+            k,
+            kq,
+            basis,
+            evals: evals[..k].to_vec(),
             mass: mass.to_vec(),
-            s,
-            cevals: cevals[..p.kq.min(cevals.len())].to_vec(),
+            cevals: cevals[..kq.min(cevals.len())].to_vec(),
         })
     }
 
-    /// `Φᵀ M F` (`k × d`).
-    fn project(&self, f: &[f64], k: usize, d: usize) -> Vec<f64> {
-        let mut a = vec![0.0; k * d];
-        for i in 0..self.n {
-            let m = self.mass[i];
-            let fi = &f[i * d..(i + 1) * d];
-            for q in 0..k {
-                let w = m * self.phi[i * k + q];
-                for (o, &v) in a[q * d..(q + 1) * d].iter_mut().zip(fi) {
-                    *o += w * v;
-                }
-            }
-        }
-        a
-    }
-
-    /// `S F` (`k_Q × d`).
-    fn project_c(&self, f: &[f64], kq: usize, d: usize) -> Vec<Complex64> {
-        let mut a = vec![Complex64::new(0.0, 0.0); kq * d];
-        for q in 0..kq {
-            let row = &mut a[q * d..(q + 1) * d];
+    /// `S = pinv(Ψ) G_c` (`k_Q × n` row-major) read back from the basis.
+    pub fn s(&self) -> Vec<Complex64> {
+        let w = self.width();
+        let mut out = Vec::with_capacity(self.kq * self.n);
+        for q in 0..self.kq {
             for i in 0..self.n {
-                let s = self.s[q * self.n + i];
-                for (o, &v) in row.iter_mut().zip(&f[i * d..(i + 1) * d]) {
-                    *o += s * v;
-                }
+                let row = &self.basis[i * w..];
+                out.push(Complex64::new(row[self.k + q], row[self.k + self.kq + q]));
             }
         }
-        a
+        out
     }
 
-    /// `G_F += M Φ G_A + Re(Sᴴ G_{A_Q})`.
+    /// Width of [`basis`](Self::basis).
+    fn width(&self) -> usize {
+        self.k + 2 * self.kq
+    }
+
+    /// `Pᵀ F` (`(k + 2k_Q) × d`): `A = Φᵀ M F` in the first `k` rows, then `Re(S F)` and
+    /// `Im(S F)`.
+    fn project(&self, f: &[f64], d: usize, work: &mut [f64]) -> Result<Vec<f64>> {
+        let w = self.width();
+        let mut out = vec![0.0; w * d];
+        gemm(
+            1.0,
+            MatRef::row_major(&self.basis, self.n, w)?.t(),
+            MatRef::row_major(f, self.n, d)?,
+            0.0,
+            MatMut::row_major(&mut out, w, d)?,
+            work,
+        )?;
+        Ok(out)
+    }
+
+    /// `G_F = M Φ G_A + Re(Sᴴ G_{A_Q})` from `g = [G_A; Re G_{A_Q}; Im G_{A_Q}]`
+    /// (`(k + 2k_Q) × d`, or only `G_A`, `k × d`, when `with_q` is false).
     fn project_back(
         &self,
-        ga: &[f64],
-        gaq: &[Complex64],
-        k: usize,
-        kq: usize,
+        g: &[f64],
+        with_q: bool,
         d: usize,
         gf: &mut [f64],
-    ) {
-        for i in 0..self.n {
-            let m = self.mass[i];
-            let gi = &mut gf[i * d..(i + 1) * d];
-            for q in 0..k {
-                let w = m * self.phi[i * k + q];
-                for (o, &v) in gi.iter_mut().zip(&ga[q * d..(q + 1) * d]) {
-                    *o += w * v;
-                }
-            }
-            for q in 0..kq {
-                let s = self.s[q * self.n + i];
-                // Re(conj(s) · g) = s.re g.re + s.im g.im.
-                for (o, g) in gi.iter_mut().zip(&gaq[q * d..(q + 1) * d]) {
-                    *o += s.re * g.re + s.im * g.im;
-                }
-            }
-        }
+        work: &mut [f64],
+    ) -> Result<()> {
+        let w = self.width();
+        let cols = if with_q { w } else { self.k };
+        gemm(
+            1.0,
+            MatRef::new(&self.basis, self.n, cols, w, 1)?,
+            MatRef::row_major(&g[..cols * d], cols, d)?,
+            0.0,
+            MatMut::row_major(gf, self.n, d)?,
+            work,
+        )
     }
 }
 
@@ -187,7 +199,8 @@ pub struct PairOutput {
 
 /// The DUO-FM loss of a pair and, when `grads = Some((g1, g2))`, its gradients with respect
 /// to the features written into `g1` (`n₁ × d`) and `g2` (`n₂ × d`). `f1` is `n₁ × d`, `f2`
-/// is `n₂ × d`, both row-major.
+/// is `n₂ × d`, both row-major. Allocates its GEMM workspace; [`pair_loss_with`] takes it
+/// from the caller.
 ///
 /// Errors: size mismatches, and [`Error::NonFiniteResult`] when the maps, the loss or the
 /// gradients are not finite (the gradient buffers then hold unspecified values).
@@ -200,6 +213,23 @@ pub fn pair_loss(
     p: &FmapParams,
     grads: Option<(&mut [f64], &mut [f64])>,
 ) -> Result<PairOutput> {
+    let mut work = vec![0.0; gemm_req()];
+    pair_loss_with(s1, s2, f1, f2, d, p, grads, &mut work)
+}
+
+/// [`pair_loss`] with caller-provided GEMM workspace: [`gemm_req`] elements (twice that
+/// lets the projections use two threads with the `parallel` feature).
+#[allow(clippy::too_many_arguments)]
+pub fn pair_loss_with(
+    s1: &PairShape,
+    s2: &PairShape,
+    f1: &[f64],
+    f2: &[f64],
+    d: usize,
+    p: &FmapParams,
+    grads: Option<(&mut [f64], &mut [f64])>,
+    work: &mut [f64],
+) -> Result<PairOutput> {
     if f1.len() != s1.n * d || f2.len() != s2.n * d {
         return Err(Error::ShapeMismatch {
             what: "features (n × d)",
@@ -207,19 +237,32 @@ pub fn pair_loss(
             got: f1.len(),
         });
     }
-    let k = p.k;
-    let a = s1.project(f1, k, d);
-    let b = s2.project(f2, k, d);
+    let (k, kq) = (p.k, p.kq);
+    if s1.k != k || s2.k != k || s1.kq != kq || s2.kq != kq {
+        return Err(Error::ShapeMismatch {
+            what: "pair shapes built for other k / k_Q",
+            expected: k,
+            got: s1.k,
+        });
+    }
+    let pa = s1.project(f1, d, work)?;
+    let pb = s2.project(f2, d, work)?;
+    let (a, b) = (&pa[..k * d], &pb[..k * d]);
     let mask = resolvent_mask(&s1.evals, &s2.evals, p.gamma)?;
-    let cs = RegularizedSolve::forward(&a, &b, k, k, d, &mask, p.lambda)?;
+    let cs = RegularizedSolve::forward(a, b, k, k, d, &mask, p.lambda)?;
     let (loss_c, gc) = orthogonality(&cs.x, k);
-    let use_q = p.kq > 0 && p.w_q != 0.0;
+    let use_q = kq > 0 && p.w_q != 0.0;
     let (mut q, mut loss_q) = (Vec::new(), 0.0);
     let mut q_parts = None;
-    if p.kq > 0 {
-        let kq = p.kq;
-        let aq = s1.project_c(f1, kq, d);
-        let bq = s2.project_c(f2, kq, d);
+    if kq > 0 {
+        let complex = |pr: &[f64]| -> Vec<Complex64> {
+            let (re, im) = pr[k * d..].split_at(kq * d);
+            re.iter()
+                .zip(im)
+                .map(|(&x, &y)| Complex64::new(x, y))
+                .collect()
+        };
+        let (aq, bq) = (complex(&pa), complex(&pb));
         let maskq = resolvent_mask(&s1.cevals, &s2.cevals, p.gamma)?;
         let qs = RegularizedSolve::forward(&aq, &bq, kq, kq, d, &maskq, p.lambda)?;
         let (lq, gq) = orthogonality(&qs.x, kq);
@@ -242,20 +285,18 @@ pub fn pair_loss(
             });
         }
         let gc: Vec<f64> = gc.iter().map(|g| g * p.w_c).collect();
-        let (ga, gb) = cs.backward(&a, &b, d, &gc);
-        let (mut gaq, mut gbq) = (Vec::new(), Vec::new());
-        let mut kq = 0;
+        let (mut ga, mut gb) = cs.backward(a, b, d, &gc);
         if let (true, Some((aq, bq, qs, gq))) = (use_q, q_parts.as_ref()) {
             let gq: Vec<Complex64> = gq.iter().map(|g| g * p.w_q).collect();
             let (x, y) = qs.backward(aq, bq, d, &gq);
-            gaq = x;
-            gbq = y;
-            kq = p.kq;
+            // [G_A; Re G_{A_Q}; Im G_{A_Q}].
+            for (g, z) in [(&mut ga, &x), (&mut gb, &y)] {
+                g.extend(z.iter().map(|v| v.re));
+                g.extend(z.iter().map(|v| v.im));
+            }
         }
-        grad_f1.fill(0.0);
-        grad_f2.fill(0.0);
-        s1.project_back(&ga, &gaq, k, kq, d, grad_f1);
-        s2.project_back(&gb, &gbq, k, kq, d, grad_f2);
+        s1.project_back(&ga, use_q, d, grad_f1, work)?;
+        s2.project_back(&gb, use_q, d, grad_f2, work)?;
         // A finite loss can still have an overflowing gradient (huge weights or features).
         if !grad_f1.iter().chain(grad_f2.iter()).all(|g| g.is_finite()) {
             return Err(Error::NonFiniteResult {
