@@ -39,6 +39,7 @@ pub mod fmap;
 pub mod geometry;
 pub mod io;
 pub mod mesh;
+mod multiversion;
 pub mod nn;
 pub mod precompute;
 pub mod scalar;

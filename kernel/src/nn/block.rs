@@ -14,6 +14,7 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::error::Result;
+use crate::multiversion::multiversion;
 use crate::nn::rng::Rng;
 use crate::nn::{diffusion, gradient_features, linear, NnFloat, ShapeInput};
 
@@ -181,21 +182,10 @@ pub fn forward<T: NnFloat>(
             match dropout.as_mut() {
                 Some((p, rng)) => {
                     let keep = T::from_f64(1.0 / (1.0 - *p));
-                    let thr = Rng::keep_threshold(*p);
-                    for row in d.chunks_exact_mut(o) {
-                        for (v, &bv) in row.iter_mut().zip(b) {
-                            let a = (*v + bv).max(T::ZERO);
-                            *v = if rng.keep(thr) { a * keep } else { T::ZERO };
-                        }
-                    }
+                    bias_relu_dropout(d, b, o, keep, Rng::keep_threshold(*p), rng);
+                    rng.skip((n * o) as u64);
                 }
-                None => {
-                    for row in d.chunks_exact_mut(o) {
-                        for (v, &bv) in row.iter_mut().zip(b) {
-                            *v = (*v + bv).max(T::ZERO);
-                        }
-                    }
-                }
+                None => bias_relu(d, b, o),
             }
         } else {
             // Bias and residual in one pass.
@@ -327,4 +317,50 @@ pub fn backward<T: NnFloat>(
         &mut scratch.nc,
         &mut scratch.work,
     )
+}
+
+multiversion! {
+    /// `v ← max(v + b, 0)` on every row of `d` (width `o`).
+    fn bias_relu<T: NnFloat>(d: &mut [T], b: &[T], o: usize) => bias_relu_impl
+}
+
+/// The body of [`bias_relu`].
+#[inline(always)]
+fn bias_relu_impl<T: NnFloat>(d: &mut [T], b: &[T], o: usize) {
+    for row in d.chunks_exact_mut(o) {
+        for (v, &bv) in row.iter_mut().zip(b) {
+            *v = (*v + bv).max(T::ZERO);
+        }
+    }
+}
+
+multiversion! {
+    /// `v ← keep · max(v + b, 0)` or `0` (dropped), the `i`-th element of `d` drawing the
+    /// `i`-th value of `rng`'s stream (which is not advanced here).
+    fn bias_relu_dropout<T: NnFloat>(
+        d: &mut [T], b: &[T], o: usize, keep: T, thr: u64, rng: &Rng,
+    ) => bias_relu_dropout_impl
+}
+
+/// The body of [`bias_relu_dropout`].
+#[inline(always)]
+fn bias_relu_dropout_impl<T: NnFloat>(
+    d: &mut [T],
+    b: &[T],
+    o: usize,
+    keep: T,
+    thr: u64,
+    rng: &Rng,
+) {
+    for (r, row) in d.chunks_exact_mut(o).enumerate() {
+        let base = (r * o) as u64;
+        for (j, (v, &bv)) in row.iter_mut().zip(b).enumerate() {
+            let a = (*v + bv).max(T::ZERO);
+            *v = if rng.keep_at(thr, base + j as u64) {
+                a * keep
+            } else {
+                T::ZERO
+            };
+        }
+    }
 }

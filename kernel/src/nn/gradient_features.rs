@@ -26,6 +26,7 @@
 
 use crate::dense::{gemm, MatMut, MatRef};
 use crate::error::{Error, Result};
+use crate::multiversion::multiversion;
 use crate::nn::spmm::{spmm, spmm_add2, spmm_pair};
 use crate::nn::{NnFloat, ShapeInput};
 
@@ -109,20 +110,7 @@ pub fn forward<T: NnFloat>(
     prod(&gxy[..nc], are, p1, work)?;
     prod(&gxy[nc..2 * nc], aim, p2, work)?;
     prod(gs, wsum, p3, work)?;
-    for i in 0..n {
-        let r = i * c..i * c + c;
-        let (a, b, d) = (&p1[r.clone()], &p2[r.clone()], &p3[r.clone()]);
-        let (gxi, gyi) = (&gxy[r.clone()], &gxy[nc + i * c..nc + i * c + c]);
-        let gi = &mut g[i * ldg..i * ldg + c];
-        for ch in 0..c {
-            let bre = a[ch] - b[ch];
-            let bim = d[ch] - a[ch] - b[ch];
-            gi[ch] = gxi[ch] * bre + gyi[ch] * bim;
-        }
-        for v in gi.iter_mut() {
-            *v = v.tanh();
-        }
-    }
+    features(p1, p2, p3, gxy, g, ldg, n, c);
     Ok(())
 }
 
@@ -157,27 +145,9 @@ pub fn backward<T: NnFloat>(
     {
         let (dgx, dgy) = dgxy[..2 * nc].split_at_mut(nc);
         let (p1, p2, p3) = (&y[..nc], &y[nc..2 * nc], &y[2 * nc..3 * nc]);
-        for i in 0..n {
-            let r = i * c..i * c + c;
-            let gi = &g[i * ldg..i * ldg + c];
-            let dgi = &dg[i * lddg..i * lddg + c];
-            let (gxi, gyi) = (&gxy[r.clone()], &gxy[nc + i * c..nc + i * c + c]);
-            let (a, b, d) = (&p1[r.clone()], &p2[r.clone()], &p3[r.clone()]);
-            let (ui, wi) = uw[i * w2..i * w2 + w2].split_at_mut(c);
-            for ch in 0..c {
-                let dd = dgi[ch] * (T::ONE - gi[ch] * gi[ch]);
-                let bre = a[ch] - b[ch];
-                let bim = d[ch] - a[ch] - b[ch];
-                let (x, z) = (gxi[ch], gyi[ch]);
-                dgx[i * c + ch] = dd * bre;
-                dgy[i * c + ch] = dd * bim;
-                let (u, w) = (dd * x, dd * z);
-                ui[ch] = u;
-                wi[ch] = w;
-                su[i * c + ch] = u + w;
-                dgd[i * c + ch] = x - z;
-            }
-        }
+        backward_elementwise(
+            p1, p2, p3, gxy, g, ldg, dg, lddg, uw, su, dgd, dgx, dgy, n, c,
+        );
     }
     let (are, aim) = wcat[..2 * c * c].split_at(c * c);
     let um = MatRef::new(&uw[..], n, c, w2, 1)?;
@@ -240,4 +210,95 @@ pub fn backward<T: NnFloat>(
     }
     spmm(&s.grad_x_t, dgx, c, c, dxd, lddx, true)?;
     spmm(&s.grad_y_t, dgy, c, c, dxd, lddx, true)
+}
+
+multiversion! {
+    /// `g = tanh(g_x ⊙ b_re + g_y ⊙ b_im)` with `b_re = P₁ − P₂`, `b_im = P₃ − P₁ − P₂`.
+    fn features<T: NnFloat>(
+        p1: &[T], p2: &[T], p3: &[T], gxy: &[T], g: &mut [T], ldg: usize, n: usize, c: usize,
+    ) => features_impl
+}
+
+/// The body of [`features`].
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn features_impl<T: NnFloat>(
+    p1: &[T],
+    p2: &[T],
+    p3: &[T],
+    gxy: &[T],
+    g: &mut [T],
+    ldg: usize,
+    n: usize,
+    c: usize,
+) {
+    let nc = n * c;
+    for i in 0..n {
+        let r = i * c..i * c + c;
+        let (a, b, d) = (&p1[r.clone()], &p2[r.clone()], &p3[r.clone()]);
+        let (gxi, gyi) = (&gxy[r.clone()], &gxy[nc + i * c..nc + i * c + c]);
+        let gi = &mut g[i * ldg..i * ldg + c];
+        for ch in 0..c {
+            let bre = a[ch] - b[ch];
+            let bim = d[ch] - a[ch] - b[ch];
+            gi[ch] = (gxi[ch] * bre + gyi[ch] * bim).tanh();
+        }
+    }
+}
+
+multiversion! {
+    /// The element-wise part of the backward pass: `d = ∂g ⊙ (1 − g²)`, `∂g_x = d ⊙ b_re`,
+    /// `∂g_y = d ⊙ b_im`, `[u w] = [d ⊙ g_x, d ⊙ g_y]`, `u + w` and `g_x − g_y`.
+    fn backward_elementwise<T: NnFloat>(
+        p1: &[T], p2: &[T], p3: &[T], gxy: &[T], g: &[T], ldg: usize, dg: &[T], lddg: usize,
+        uw: &mut [T], su: &mut [T], dgd: &mut [T], dgx: &mut [T], dgy: &mut [T],
+        n: usize, c: usize,
+    ) => backward_elementwise_impl
+}
+
+/// The body of [`backward_elementwise`].
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn backward_elementwise_impl<T: NnFloat>(
+    p1: &[T],
+    p2: &[T],
+    p3: &[T],
+    gxy: &[T],
+    g: &[T],
+    ldg: usize,
+    dg: &[T],
+    lddg: usize,
+    uw: &mut [T],
+    su: &mut [T],
+    dgd: &mut [T],
+    dgx: &mut [T],
+    dgy: &mut [T],
+    n: usize,
+    c: usize,
+) {
+    let nc = n * c;
+    let w2 = 2 * c;
+    for i in 0..n {
+        let r = i * c..i * c + c;
+        let gi = &g[i * ldg..i * ldg + c];
+        let dgi = &dg[i * lddg..i * lddg + c];
+        let (gxi, gyi) = (&gxy[r.clone()], &gxy[nc + i * c..nc + i * c + c]);
+        let (a, b, d) = (&p1[r.clone()], &p2[r.clone()], &p3[r.clone()]);
+        let (ui, wi) = uw[i * w2..i * w2 + w2].split_at_mut(c);
+        let (sui, dgdi) = (&mut su[r.clone()], &mut dgd[r.clone()]);
+        let (dxi, dyi) = (&mut dgx[r.clone()], &mut dgy[r]);
+        for ch in 0..c {
+            let dd = dgi[ch] * (T::ONE - gi[ch] * gi[ch]);
+            let bre = a[ch] - b[ch];
+            let bim = d[ch] - a[ch] - b[ch];
+            let (x, z) = (gxi[ch], gyi[ch]);
+            dxi[ch] = dd * bre;
+            dyi[ch] = dd * bim;
+            let (u, w) = (dd * x, dd * z);
+            ui[ch] = u;
+            wi[ch] = w;
+            sui[ch] = u + w;
+            dgdi[ch] = x - z;
+        }
+    }
 }

@@ -1,6 +1,17 @@
 //! A small seeded generator (SplitMix64, Steele, Lea & Flood 2014): reproducible
 //! initialisation, dropout masks and pair shuffles from a `u64` seed, on every target.
 
+/// The Weyl increment of SplitMix64 (the golden ratio in 64-bit fixed point).
+const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// SplitMix64's finaliser.
+#[inline(always)]
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 /// SplitMix64: a 64-bit state advanced by a Weyl sequence and finalised by a mixer.
 #[derive(Clone, Debug)]
 pub struct Rng {
@@ -22,11 +33,24 @@ impl Rng {
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.state = self.state.wrapping_add(GAMMA);
+        mix(self.state)
+    }
+
+    /// What [`next_u64`](Self::next_u64) would return after `i` further calls (`i = 0`:
+    /// the next value), without advancing: SplitMix64's state is a Weyl sequence, so any
+    /// element of the stream is a function of its index. Loops drawing one value per
+    /// element thus vectorise; [`skip`](Self::skip) then moves past the values used.
+    #[inline(always)]
+    pub fn peek(&self, i: u64) -> u64 {
+        mix(self
+            .state
+            .wrapping_add(i.wrapping_add(1).wrapping_mul(GAMMA)))
+    }
+
+    /// Advances the stream by `count` values (as `count` calls of `next_u64`).
+    pub fn skip(&mut self, count: u64) {
+        self.state = self.state.wrapping_add(count.wrapping_mul(GAMMA));
     }
 
     /// Uniform in `[0, 1)` with 53 random bits.
@@ -47,6 +71,12 @@ impl Rng {
     #[inline]
     pub fn keep(&mut self, thr: u64) -> bool {
         (self.next_u64() >> 11) >= thr
+    }
+
+    /// [`keep`](Self::keep) for the draw `i` places ahead (see [`peek`](Self::peek)).
+    #[inline(always)]
+    pub fn keep_at(&self, thr: u64, i: u64) -> bool {
+        (self.peek(i) >> 11) >= thr
     }
 
     /// Uniform in `[lo, hi)`.
@@ -110,6 +140,16 @@ mod tests {
                 kept += k as usize;
             }
             let frac = kept as f64 / 20000.0;
+            // Drawing by index gives the same stream.
+            let c = Rng::new(9);
+            let mut d = Rng::new(9);
+            for i in 0..1000u64 {
+                assert_eq!(c.peek(i), d.next_u64());
+                assert_eq!(c.keep_at(thr, i), Rng::new(9).peek(i) >> 11 >= thr);
+            }
+            let mut e = Rng::new(9);
+            e.skip(1000);
+            assert_eq!(e.next_u64(), d.next_u64());
             assert!((frac - (1.0 - p)).abs() < 0.02, "p = {p}: kept {frac}");
         }
     }

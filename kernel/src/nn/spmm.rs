@@ -5,8 +5,35 @@
 //! with one sparsity pattern (`∇_x` and `∇_y` share theirs) in one pass over it.
 
 use crate::error::{Error, Result};
+use crate::multiversion::multiversion;
 use crate::nn::NnFloat;
 use crate::sparse::Csr;
+
+multiversion! {
+    /// `y[i, :] (+)= Σ_j a_ij x[j, :]`; `x` has `a.ncols()` rows of width `c` (stride `ldx`),
+    /// `y` has `a.nrows()` rows (stride `ldy`).
+    pub fn spmm<T: NnFloat>(
+        a: &Csr<T>, x: &[T], ldx: usize, c: usize, y: &mut [T], ldy: usize, accumulate: bool,
+    ) -> Result<()> => spmm_impl
+}
+
+multiversion! {
+    /// Forward pair: `ya = A x`, `yb = B x` and `ys = ya + yb` in one pass over the shared
+    /// pattern (`a` and `b` must satisfy [`same_pattern`]). `x` has stride `ldx`, the three
+    /// outputs stride `c`.
+    pub fn spmm_pair<T: NnFloat>(
+        a: &Csr<T>, b: &Csr<T>, x: &[T], ldx: usize, c: usize,
+        ya: &mut [T], yb: &mut [T], ys: &mut [T],
+    ) -> Result<()> => spmm_pair_impl
+}
+
+multiversion! {
+    /// Backward pair: `y += A xa + B xb` in one pass over the shared pattern (`a` and `b`
+    /// must satisfy [`same_pattern`]). `xa`, `xb` have stride `c`, `y` stride `ldy`.
+    pub fn spmm_add2<T: NnFloat>(
+        a: &Csr<T>, b: &Csr<T>, xa: &[T], xb: &[T], c: usize, y: &mut [T], ldy: usize,
+    ) -> Result<()> => spmm_add2_impl
+}
 
 fn check_operands<T: NnFloat>(
     a: &Csr<T>,
@@ -27,9 +54,9 @@ fn check_operands<T: NnFloat>(
     Ok(())
 }
 
-/// `y[i, :] (+)= Σ_j a_ij x[j, :]`; `x` has `a.ncols()` rows of width `c` (stride `ldx`),
-/// `y` has `a.nrows()` rows (stride `ldy`).
-pub fn spmm<T: NnFloat>(
+/// The body of [`spmm`].
+#[inline(always)]
+fn spmm_impl<T: NnFloat>(
     a: &Csr<T>,
     x: &[T],
     ldx: usize,
@@ -65,11 +92,10 @@ pub fn same_pattern<T: crate::scalar::Scalar>(a: &Csr<T>, b: &Csr<T>) -> bool {
         && a.indices() == b.indices()
 }
 
-/// Forward pair: `ya = A x`, `yb = B x` and `ys = ya + yb` in one pass over the shared
-/// pattern (`a` and `b` must satisfy [`same_pattern`]). `x` has stride `ldx`, the three
-/// outputs stride `c`.
+/// The body of [`spmm_pair`].
 #[allow(clippy::too_many_arguments)]
-pub fn spmm_pair<T: NnFloat>(
+#[inline(always)]
+fn spmm_pair_impl<T: NnFloat>(
     a: &Csr<T>,
     b: &Csr<T>,
     x: &[T],
@@ -108,10 +134,10 @@ pub fn spmm_pair<T: NnFloat>(
     Ok(())
 }
 
-/// Backward pair: `y += A xa + B xb` in one pass over the shared pattern (`a` and `b`
-/// must satisfy [`same_pattern`]). `xa`, `xb` have stride `c`, `y` stride `ldy`.
+/// The body of [`spmm_add2`].
 #[allow(clippy::too_many_arguments)]
-pub fn spmm_add2<T: NnFloat>(
+#[inline(always)]
+fn spmm_add2_impl<T: NnFloat>(
     a: &Csr<T>,
     b: &Csr<T>,
     xa: &[T],
