@@ -474,3 +474,76 @@ fn damaged_cache_entries_are_recomputed_by_eval() {
     assert!(score(&first).as_f64().unwrap().is_finite());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A checkpoint with a NaN in Adam's second moments (a damaged file) is refused by
+/// `train --resume` with one error line instead of being resumed into NaN weights.
+#[test]
+fn damaged_checkpoint_is_not_resumed() {
+    use duofm_kernel::io::safetensors::{read_safetensors, write_safetensors};
+    let dir = tmpdir().join("train-ckpt");
+    let shapes = dir.join("shapes");
+    std::fs::create_dir_all(&shapes).unwrap();
+    for (name, sc) in [("a", 0.1), ("b", 0.12)] {
+        let (v, f) = grid(12, sc);
+        std::fs::write(shapes.join(format!("{name}.off")), off(&v, &f)).unwrap();
+    }
+    let model = dir.join("m.safetensors");
+    let cache = dir.join("cache");
+    let train = |steps: &str, resume: bool| {
+        let mut a = vec![
+            "train",
+            "--shapes",
+            s(&shapes),
+            "--out",
+            s(&model),
+            "--steps",
+            steps,
+            "--cache",
+            s(&cache),
+            "--checkpoint-every",
+            "1",
+        ];
+        if resume {
+            a.push("--resume");
+        }
+        duofm(&a)
+    };
+    let r = train("2", false);
+    assert_eq!(r.status, 0, "{}", r.stderr);
+    let ckpt = dir.join("m.safetensors.ckpt");
+    let r = train("3", true);
+    assert_eq!(r.status, 0, "an intact checkpoint resumes: {}", r.stderr);
+    let bytes = std::fs::read(&ckpt).unwrap();
+    let st = read_safetensors(&bytes).unwrap();
+    let data: Vec<Vec<f32>> = st
+        .tensors
+        .iter()
+        .map(|t| {
+            let mut v = t.to_f32().unwrap();
+            if t.name == "adam.v" {
+                v[7] = f32::NAN;
+            }
+            v
+        })
+        .collect();
+    let list: Vec<(&str, &[usize], &[f32])> = st
+        .tensors
+        .iter()
+        .zip(&data)
+        .map(|(t, d)| (t.name.as_str(), t.shape.as_slice(), d.as_slice()))
+        .collect();
+    let meta: Vec<(&str, &str)> = st
+        .metadata
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    std::fs::write(&ckpt, write_safetensors(&list, &meta).unwrap()).unwrap();
+    let r = train("4", true);
+    assert_eq!(r.status, 2, "{}", r.stderr);
+    let last = r.stderr.lines().last().unwrap_or("");
+    assert!(
+        last.starts_with("duofm: error: ") && last.contains("adam.v"),
+        "{}",
+        r.stderr
+    );
+}

@@ -194,6 +194,24 @@ fn load_checkpoint(tr: &mut Trainer, path: &Path) -> Result<usize, String> {
         }
         dst.copy_from_slice(&v);
     }
+    // A damaged file (or a run that diverged before it was written) must not be resumed:
+    // NaN weights or moments would poison every later step without an error.
+    let bad = if !tr.net.params.iter().all(|x| x.is_finite()) {
+        Some("weights")
+    } else if !tr.adam.m.iter().all(|x| x.is_finite()) {
+        Some("adam.m")
+    } else if !tr.adam.v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+        Some("adam.v")
+    } else {
+        None
+    };
+    if let Some(what) = bad {
+        return Err(format!(
+            "{}: {what} in the checkpoint holds non-finite (or, for adam.v, negative) values; \
+             it cannot be resumed (restart without --resume, or from an earlier checkpoint)",
+            path.display()
+        ));
+    }
     Ok(step)
 }
 

@@ -8,6 +8,7 @@
 //! the only scratch is `e` (`n` reals).
 
 use crate::error::{Error, Result};
+use crate::multiversion::multiversion;
 
 /// Scratch reals needed by [`sym_eig`] for an `n × n` matrix (the off-diagonal `e`).
 pub fn sym_eig_req(n: usize) -> usize {
@@ -58,47 +59,16 @@ pub fn sym_eig(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<
     Ok(())
 }
 
-/// Householder reduction, then QL on the eigenvector columns (transposed so that each
-/// column is contiguous). The rotations and reflections are long vector loops: on x86-64
-/// with `std` they are compiled for AVX-512F or AVX2 as well and the CPU picks (the same
-/// operations in the same order, so the results do not depend on the choice).
-fn reduce_and_iterate(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked at run time).
-            return unsafe { reduce_and_iterate_avx512(a, n, d, e) };
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked at run time).
-            return unsafe { reduce_and_iterate_avx2(a, n, d, e) };
-        }
-    }
-    reduce_and_iterate_impl(a, n, d, e)
+multiversion! {
+    /// Householder reduction, then QL on the eigenvector columns (transposed so that each
+    /// column is contiguous). The rotations and reflections are long vector loops: on
+    /// x86-64 with `std` they are compiled for AVX-512F or AVX2 as well and the CPU picks
+    /// (the same operations in the same order, so the results do not depend on the choice).
+    fn reduce_and_iterate(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()>
+        => reduce_and_iterate_impl
 }
 
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[target_feature(enable = "avx512f")]
-unsafe fn reduce_and_iterate_avx512(
-    a: &mut [f64],
-    n: usize,
-    d: &mut [f64],
-    e: &mut [f64],
-) -> Result<()> {
-    reduce_and_iterate_impl(a, n, d, e)
-}
-
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[target_feature(enable = "avx2")]
-unsafe fn reduce_and_iterate_avx2(
-    a: &mut [f64],
-    n: usize,
-    d: &mut [f64],
-    e: &mut [f64],
-) -> Result<()> {
-    reduce_and_iterate_impl(a, n, d, e)
-}
-
+/// The body of [`reduce_and_iterate`].
 #[inline(always)]
 fn reduce_and_iterate_impl(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
     // `tred2` indexes column-major (its inner loops then run along memory; for the
