@@ -122,6 +122,11 @@ enum Command {
         /// Also keep a copy of the model every this many steps (MODEL.stepN.safetensors).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         snapshot_every: Option<u64>,
+        /// Clip the gradient's global L2 norm to this value before the Adam update (off by
+        /// default, as in the official code; a guard against the rare loss spikes that can
+        /// derail a long run at lr 1e-3).
+        #[arg(long)]
+        clip_grad: Option<f64>,
     },
     /// Match mesh A to mesh B: one target vertex index per source vertex.
     Match {
@@ -271,6 +276,7 @@ fn main() -> ExitCode {
             w_q,
             init,
             snapshot_every,
+            clip_grad,
         } => cmd::train(cmd::TrainArgs {
             shapes,
             out,
@@ -285,6 +291,7 @@ fn main() -> ExitCode {
             w_q,
             init,
             snapshot_every: snapshot_every.map(|v| v as usize),
+            clip_grad,
         }),
     };
     match result {

@@ -511,6 +511,36 @@ fn damaged_checkpoint_is_not_resumed() {
     let r = train("2", false);
     assert_eq!(r.status, 0, "{}", r.stderr);
     let ckpt = dir.join("m.safetensors.ckpt");
+    // The checkpoint before the latest is kept.
+    let prev = dir.join("m.safetensors.ckpt.prev");
+    let step_of = |p: &Path| {
+        let b = std::fs::read(p).unwrap();
+        let st = read_safetensors(&b).unwrap();
+        let s = st
+            .metadata
+            .iter()
+            .find(|(k, _)| k == "step")
+            .unwrap()
+            .1
+            .clone();
+        s
+    };
+    assert_eq!((step_of(&ckpt), step_of(&prev)), ("2".into(), "1".into()));
+    // A clipping bound that is not a positive number is refused.
+    let r = duofm(&[
+        "train",
+        "--shapes",
+        s(&shapes),
+        "--out",
+        s(&dir.join("x.safetensors")),
+        "--steps",
+        "1",
+        "--cache",
+        s(&cache),
+        "--clip-grad=-1",
+    ]);
+    assert_eq!(r.status, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("--clip-grad"), "{}", r.stderr);
     let r = train("3", true);
     assert_eq!(r.status, 0, "an intact checkpoint resumes: {}", r.stderr);
     let bytes = std::fs::read(&ckpt).unwrap();

@@ -68,6 +68,9 @@ pub struct StepReport {
     pub loss_c: f64,
     /// `‖QQᴴ − I‖²`.
     pub loss_q: f64,
+    /// Global L2 norm of the parameter gradient before any clipping (0 outside
+    /// [`Trainer::step`]).
+    pub grad_norm: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -92,6 +95,9 @@ pub struct Trainer {
     pub fmap: FmapParams,
     /// Run the two shapes on two threads (needs the `parallel` feature).
     pub parallel: bool,
+    /// Clip the global L2 norm of the gradient to this value before the update (`None`:
+    /// no clipping, as the official code).
+    pub clip_grad: Option<f64>,
     sides: [Side; 2],
     /// GEMM workspace of the map layers (two workspaces when `parallel`: the projections
     /// then use both threads).
@@ -133,6 +139,7 @@ impl Trainer {
             net,
             fmap,
             parallel: cfg!(feature = "parallel"),
+            clip_grad: None,
             sides: [side(), side()],
             fmap_work: Vec::new(),
         }
@@ -208,6 +215,7 @@ impl Trainer {
             loss: o.loss,
             loss_c: o.loss_c,
             loss_q: o.loss_q,
+            grad_norm: 0.0,
         })
     }
 
@@ -255,8 +263,23 @@ impl Trainer {
         for (g, &h) in s0.grads.iter_mut().zip(&s1.grads) {
             *g += h;
         }
+        let norm = libm::sqrt(
+            s0.grads
+                .iter()
+                .map(|&g| (g as f64) * (g as f64))
+                .sum::<f64>(),
+        );
+        if let Some(c) = self.clip_grad {
+            if norm > c {
+                let f = (c / norm) as f32;
+                s0.grads.iter_mut().for_each(|g| *g *= f);
+            }
+        }
         self.adam.step(&mut self.net.params, &s0.grads)?;
-        Ok(rep)
+        Ok(StepReport {
+            grad_norm: norm,
+            ..rep
+        })
     }
 
     /// The network outputs of the last forward pass (`a`'s and `b`'s features).
@@ -268,6 +291,7 @@ impl Trainer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nn::NetConfig;
     use crate::sparse::Csr;
 
     /// Found by the `shape_npz` fuzz target: WKS values finite in f64 but beyond f32's
@@ -298,5 +322,82 @@ mod tests {
         s.evecs[5] = 1e20; // fits f32, its square (in WKS) does not
         let r = TrainShape::new(&s, &fm);
         assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
+    }
+
+    /// `clip_grad` bounds the norm of the gradient Adam sees: after one step from zero
+    /// moments, `m = (1 − β₁) g`, so `‖m‖ = 0.1 · min(‖g‖, clip)`.
+    #[test]
+    fn gradient_clipping_bounds_the_update() {
+        let n = 4;
+        let mut ip = vec![0];
+        let (mut ix, mut vals) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            for j in 0..n {
+                if i != j {
+                    ix.push(j);
+                    vals.push(0.3 * (i as f64 + 1.0) - 0.2 * j as f64);
+                }
+            }
+            ip.push(ix.len());
+        }
+        let g = Csr::from_parts(n, n, ip, ix, vals).unwrap();
+        let shape = |shift: f64| ShapeData {
+            vertices: (0..n).map(|i| [i as f64, shift, 0.0]).collect(),
+            faces: Vec::new(),
+            vertex_map: Vec::new(),
+            evals: vec![0.0, 1.0 + shift, 2.5],
+            evecs: (0..n * 3)
+                .map(|t| ((t as f64 + shift) * 0.7).sin())
+                .collect(),
+            mass: vec![0.25; n],
+            grad_x: g.clone(),
+            grad_y: g.map(|v| -0.5 * v),
+            cevals: Vec::new(),
+            cevecs: Vec::new(),
+            grad_c: None,
+            mass_voronoi: Vec::new(),
+        };
+        let fm = FmapParams {
+            k: 3,
+            kq: 0,
+            lambda: 1.0,
+            ..FmapParams::default()
+        };
+        let (a, b) = (
+            TrainShape::new(&shape(0.0), &fm).unwrap(),
+            TrainShape::new(&shape(0.4), &fm).unwrap(),
+        );
+        let cfg = NetConfig {
+            c_in: 128,
+            c_out: 8,
+            width: 8,
+            n_blocks: 1,
+            mlp_hidden: vec![8],
+            dropout: 0.5,
+        };
+        let norm = |v: &[f32]| v.iter().map(|&x| (x as f64).powi(2)).sum::<f64>().sqrt();
+        let mut free = Trainer::new(DiffusionNet::new(cfg.clone(), 3).unwrap(), fm);
+        let r0 = free.step(&a, &b, 11).unwrap();
+        assert!(r0.grad_norm > 0.0 && r0.grad_norm.is_finite(), "{r0:?}");
+        let m0 = norm(&free.adam.m);
+        assert!(
+            (m0 - 0.1 * r0.grad_norm).abs() <= 1e-4 * m0,
+            "{m0} vs {}",
+            r0.grad_norm
+        );
+        let clip = 0.25 * r0.grad_norm;
+        let mut clipped = Trainer::new(DiffusionNet::new(cfg, 3).unwrap(), fm);
+        clipped.clip_grad = Some(clip);
+        let r1 = clipped.step(&a, &b, 11).unwrap();
+        assert_eq!(
+            r1.grad_norm, r0.grad_norm,
+            "the report gives the norm before clipping"
+        );
+        let m1 = norm(&clipped.adam.m);
+        assert!(
+            (m1 - 0.1 * clip).abs() <= 1e-4 * m1,
+            "{m1} vs {}",
+            0.1 * clip
+        );
     }
 }

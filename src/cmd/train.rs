@@ -6,7 +6,10 @@
 //! written every `--checkpoint-every` steps and at the end, together with the model
 //! itself) and `MODEL.log` (one tab-separated line of losses per step). `--resume` continues
 //! from `MODEL.ckpt`: the pair order and dropout masks depend only on the seed and the step,
-//! so a resumed run takes the same steps as an uninterrupted one.
+//! so a resumed run takes the same steps as an uninterrupted one. The checkpoint before the
+//! latest is kept as `MODEL.ckpt.prev` (copy it over `MODEL.ckpt` to resume from there), and
+//! a warning is printed when the running loss climbs far above its lowest value (a run
+//! that diverged); `--clip-grad` bounds the gradient norm against such spikes.
 
 use crate::cache::precomputed;
 use duofm_kernel::fmap::FmapParams;
@@ -33,6 +36,7 @@ pub struct TrainArgs {
     pub w_q: f64,
     pub init: Option<PathBuf>,
     pub snapshot_every: Option<usize>,
+    pub clip_grad: Option<f64>,
 }
 
 /// Mesh files of a folder, sorted by name.
@@ -144,6 +148,11 @@ fn save_checkpoint(
     let ckp = side_path(&args.out, ".ckpt");
     let tmp = side_path(&args.out, ".ckpt.tmp");
     std::fs::write(&tmp, ck).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    if ckp.exists() {
+        let prev = side_path(&args.out, ".ckpt.prev");
+        std::fs::rename(&ckp, &prev)
+            .map_err(|e| format!("cannot write {}: {e}", prev.display()))?;
+    }
     std::fs::rename(&tmp, &ckp).map_err(|e| format!("cannot write {}: {e}", ckp.display()))?;
     let model = net
         .to_safetensors(&[
@@ -288,6 +297,12 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
     };
     let mut tr = Trainer::new(net, fmap);
     tr.adam.lr = args.lr;
+    if let Some(c) = args.clip_grad {
+        if !(c.is_finite() && c > 0.0) {
+            return Err(format!("--clip-grad must be a positive number, not {c}"));
+        }
+        tr.clip_grad = Some(c);
+    }
     let mut order = PairOrder::new(shapes.len(), args.seed);
     let total = match (args.steps, args.epochs) {
         (Some(s), _) => s,
@@ -324,6 +339,9 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
     let t0 = Instant::now();
     let start = step;
     let mut ema: Option<f64> = None;
+    // Lowest running loss after the first steps, for the divergence warning.
+    let mut best: Option<(f64, usize)> = None;
+    let mut warned = false;
     while step < total {
         let (i, j) = order.pair(step);
         let seed = args.seed ^ (step as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
@@ -349,6 +367,24 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
             None => rep.loss,
             Some(e) => 0.98 * e + 0.02 * rep.loss,
         });
+        if let Some(e) = ema {
+            if step - start >= 200 {
+                if best.is_none_or(|(b, _)| e < b) {
+                    best = Some((e, step));
+                }
+                if let Some((b, at)) = best {
+                    if !warned && e > 3.0 * b {
+                        warned = true;
+                        eprintln!(
+                            "\nduofm: warning: the running loss ({e:.3}) is over 3× its lowest \
+                             ({b:.3} at step {at}): the run may have diverged; {} holds the \
+                             checkpoint before the latest",
+                            side_path(&args.out, ".ckpt.prev").display()
+                        );
+                    }
+                }
+            }
+        }
         if step % 10 == 0 || step == total {
             let rate = (step - start) as f64 / el.max(1e-9);
             let eta = (total - step) as f64 / rate.max(1e-9);
