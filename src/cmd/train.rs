@@ -4,7 +4,8 @@
 //!
 //! Files beside `--out`: `MODEL.ckpt` (weights, Adam moments and the step, as safetensors;
 //! written every `--checkpoint-every` steps and at the end, together with the model
-//! itself) and `MODEL.log` (one tab-separated line of losses per step). `--resume` continues
+//! itself) and `MODEL.log` (one tab-separated line per step: losses, elapsed seconds and
+//! the gradient norm before any clipping). `--resume` continues
 //! from `MODEL.ckpt`: the pair order and dropout masks depend only on the seed and the step,
 //! so a resumed run takes the same steps as an uninterrupted one. The checkpoint before the
 //! latest is kept as `MODEL.ckpt.prev` (copy it over `MODEL.ckpt` to resume from there), and
@@ -326,7 +327,7 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
     if !args.resume {
         writeln!(
             log,
-            "step\tepoch\tsource\ttarget\tloss\tloss_c\tloss_q\tseconds"
+            "step\tepoch\tsource\ttarget\tloss\tloss_c\tloss_q\tseconds\tgrad_norm"
         )
         .map_err(|e| e.to_string())?;
     }
@@ -356,11 +357,12 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
         let el = t0.elapsed().as_secs_f64();
         writeln!(
             log,
-            "{step}\t{}\t{i}\t{j}\t{:.6}\t{:.6}\t{:.6}\t{el:.2}",
+            "{step}\t{}\t{i}\t{j}\t{:.6}\t{:.6}\t{:.6}\t{el:.2}\t{:.6e}",
             (step - 1) / order.per_epoch(),
             rep.loss,
             rep.loss_c,
-            rep.loss_q
+            rep.loss_q,
+            rep.grad_norm
         )
         .map_err(|e| e.to_string())?;
         ema = Some(match ema {
