@@ -120,17 +120,22 @@ fn training_is_reproducible_and_resume_is_exact() {
     let log = std::fs::read_to_string(d.join("full.safetensors.log")).unwrap();
     assert_eq!(log.lines().count(), 6, "header + 5 steps:\n{log}");
     let log2 = std::fs::read_to_string(d.join("part.safetensors.log")).unwrap();
-    assert_eq!(
+    // Every column but the elapsed seconds (the 8th): step, epoch, pair, losses and the
+    // gradient norm.
+    let fields = |log: &str| -> Vec<Vec<String>> {
         log.lines()
             .skip(1)
-            .map(|l| l.rsplit_once('\t').unwrap().0.to_string())
-            .collect::<Vec<_>>(),
-        log2.lines()
-            .skip(1)
-            .map(|l| l.rsplit_once('\t').unwrap().0.to_string())
-            .collect::<Vec<_>>(),
-        "losses of the resumed run differ"
-    );
+            .map(|l| {
+                l.split('\t')
+                    .enumerate()
+                    .filter(|&(i, _)| i != 7)
+                    .map(|(_, f)| f.to_string())
+                    .collect()
+            })
+            .collect()
+    };
+    assert_eq!(fields(&log), fields(&log2), "losses of the resumed run differ");
+    assert!(fields(&log).iter().all(|f| f.len() == 8), "{log}");
     // The loss went down over the five steps? Not asserted (too few); but it is finite.
     for l in log.lines().skip(1) {
         let loss: f64 = l.split('\t').nth(4).unwrap().parse().unwrap();
