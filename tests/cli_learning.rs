@@ -134,7 +134,11 @@ fn training_is_reproducible_and_resume_is_exact() {
             })
             .collect()
     };
-    assert_eq!(fields(&log), fields(&log2), "losses of the resumed run differ");
+    assert_eq!(
+        fields(&log),
+        fields(&log2),
+        "losses of the resumed run differ"
+    );
     assert!(fields(&log).iter().all(|f| f.len() == 8), "{log}");
     // The loss went down over the five steps? Not asserted (too few); but it is finite.
     for l in log.lines().skip(1) {

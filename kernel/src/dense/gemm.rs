@@ -564,249 +564,163 @@ unsafe fn kernel_portable<T: Real>(
 mod x86 {
     use core::arch::x86_64::*;
 
-    /// AVX-512F `12 × 32` kernel (into the accumulator tile).
-    ///
-    /// # Safety
-    /// See [`super::MicroKernel`]; the CPU must support AVX-512F.
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn kernel_avx512(
-        kc: usize,
-        a: *const f32,
-        rsa: usize,
-        csa: usize,
-        b: *const f32,
-        acc: *mut f32,
-    ) {
-        // SAFETY: acc holds the 12 × 32 tile with row stride 32; β = 0 does not read it.
-        unsafe { kernel_avx512_fused(kc, a, rsa, csa, b, 32, acc, 32, 1.0, 0.0) }
+    /// One `MR × 2L` micro-kernel (each tile row two vectors of `L` lanes: broadcast an
+    /// element of A, multiply-add it with two vectors of B), generated for each x86-64
+    /// instruction set and scalar: `$name` writes the accumulator tile, `$fused` updates
+    /// `C` in place and reads B with any row stride.
+    macro_rules! two_vector_kernel {
+        (
+            $what:literal, $name:ident, $fused:ident, $feat:literal, $t:ty, $mr:literal,
+            $lanes:literal, $setzero:ident, $loadu:ident, $storeu:ident, $set1:ident,
+            $fmadd:ident, $mul:ident
+        ) => {
+            #[doc = concat!($what, " kernel (into the accumulator tile).")]
+            ///
+            /// # Safety
+            /// See [`super::MicroKernel`]; the CPU must support the kernel's instructions.
+            #[target_feature(enable = $feat)]
+            pub unsafe fn $name(
+                kc: usize,
+                a: *const $t,
+                rsa: usize,
+                csa: usize,
+                b: *const $t,
+                acc: *mut $t,
+            ) {
+                // SAFETY: acc holds the tile with row stride 2L; β = 0 does not read it.
+                unsafe { $fused(kc, a, rsa, csa, b, 2 * $lanes, acc, 2 * $lanes, 1.0, 0.0) }
+            }
+
+            #[doc = concat!($what, " kernel updating `C` in place (`C ← α·tile + β·C`).")]
+            ///
+            /// # Safety
+            /// See [`super::FusedKernel`]; the CPU must support the kernel's instructions.
+            #[allow(clippy::too_many_arguments)]
+            #[target_feature(enable = $feat)]
+            pub unsafe fn $fused(
+                kc: usize,
+                a: *const $t,
+                rsa: usize,
+                csa: usize,
+                b: *const $t,
+                ldb: usize,
+                c: *mut $t,
+                ldc: usize,
+                alpha: $t,
+                beta: $t,
+            ) {
+                const MR: usize = $mr;
+                // The tile of C is needed only at the end: start fetching it now.
+                for i in 0..MR {
+                    let row = c.wrapping_add(i * ldc) as *const i8;
+                    _mm_prefetch::<_MM_HINT_T0>(row);
+                    _mm_prefetch::<_MM_HINT_T0>(row.wrapping_add(64));
+                }
+                let mut c0 = [$setzero(); MR];
+                let mut c1 = [$setzero(); MR];
+                let (mut a, mut b) = (a, b);
+                for _ in 0..kc {
+                    // SAFETY: the caller guarantees a[i·rsa + p·csa] and b[p·ldb + j]
+                    // readable.
+                    unsafe {
+                        let b0 = $loadu(b);
+                        let b1 = $loadu(b.add($lanes));
+                        for i in 0..MR {
+                            let ai = $set1(*a.add(i * rsa));
+                            c0[i] = $fmadd(ai, b0, c0[i]);
+                            c1[i] = $fmadd(ai, b1, c1[i]);
+                        }
+                    }
+                    // After the last step `a` may point past A's allocation (an in-place
+                    // column panel) and `b` past B (read in place): `add` would be
+                    // undefined behaviour there (miri).
+                    a = a.wrapping_add(csa);
+                    b = b.wrapping_add(ldb);
+                }
+                let va = $set1(alpha);
+                // SAFETY: the caller guarantees the MR × 2L tile at `c` (stride ldc)
+                // writable.
+                unsafe {
+                    if beta == 0.0 {
+                        for i in 0..MR {
+                            let p = c.add(i * ldc);
+                            $storeu(p, $mul(va, c0[i]));
+                            $storeu(p.add($lanes), $mul(va, c1[i]));
+                        }
+                    } else {
+                        let vb = $set1(beta);
+                        for i in 0..MR {
+                            let p = c.add(i * ldc);
+                            let (o0, o1) = ($loadu(p), $loadu(p.add($lanes)));
+                            $storeu(p, $fmadd(va, c0[i], $mul(vb, o0)));
+                            $storeu(p.add($lanes), $fmadd(va, c1[i], $mul(vb, o1)));
+                        }
+                    }
+                }
+            }
+        };
     }
 
-    /// AVX-512F `12 × 32` kernel updating `C` in place (`C ← α·tile + β·C`).
-    ///
-    /// # Safety
-    /// See [`super::FusedKernel`]; the CPU must support AVX-512F.
-    #[allow(clippy::too_many_arguments)]
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn kernel_avx512_fused(
-        kc: usize,
-        a: *const f32,
-        rsa: usize,
-        csa: usize,
-        b: *const f32,
-        ldb: usize,
-        c: *mut f32,
-        ldc: usize,
-        alpha: f32,
-        beta: f32,
-    ) {
-        const MR: usize = 12;
-        // The tile of C is needed only at the end: start fetching it now.
-        for i in 0..MR {
-            let row = c.wrapping_add(i * ldc) as *const i8;
-            _mm_prefetch::<_MM_HINT_T0>(row);
-            _mm_prefetch::<_MM_HINT_T0>(row.wrapping_add(64));
-        }
-        let mut c0 = [_mm512_setzero_ps(); MR];
-        let mut c1 = [_mm512_setzero_ps(); MR];
-        let (mut a, mut b) = (a, b);
-        for _ in 0..kc {
-            // SAFETY: the caller guarantees a[i·rsa + p·csa] and b[p·ldb + j] readable.
-            unsafe {
-                let b0 = _mm512_loadu_ps(b);
-                let b1 = _mm512_loadu_ps(b.add(16));
-                for i in 0..MR {
-                    let ai = _mm512_set1_ps(*a.add(i * rsa));
-                    c0[i] = _mm512_fmadd_ps(ai, b0, c0[i]);
-                    c1[i] = _mm512_fmadd_ps(ai, b1, c1[i]);
-                }
-                // After the last step `a` may point past A's allocation (an in-place
-                // column panel): `add` would be undefined behaviour there (miri).
-                a = a.wrapping_add(csa);
-                // Past the last row `b` may point beyond B (read in place).
-                b = b.wrapping_add(ldb);
-            }
-        }
-        let va = _mm512_set1_ps(alpha);
-        // SAFETY: the caller guarantees the 12 × 32 tile at `c` (stride ldc) writable.
-        unsafe {
-            if beta == 0.0 {
-                for i in 0..MR {
-                    let p = c.add(i * ldc);
-                    _mm512_storeu_ps(p, _mm512_mul_ps(va, c0[i]));
-                    _mm512_storeu_ps(p.add(16), _mm512_mul_ps(va, c1[i]));
-                }
-            } else {
-                let vb = _mm512_set1_ps(beta);
-                for i in 0..MR {
-                    let p = c.add(i * ldc);
-                    let (o0, o1) = (_mm512_loadu_ps(p), _mm512_loadu_ps(p.add(16)));
-                    _mm512_storeu_ps(p, _mm512_fmadd_ps(va, c0[i], _mm512_mul_ps(vb, o0)));
-                    _mm512_storeu_ps(p.add(16), _mm512_fmadd_ps(va, c1[i], _mm512_mul_ps(vb, o1)));
-                }
-            }
-        }
-    }
-
-    /// AVX2 + FMA `6 × 16` kernel.
-    ///
-    /// # Safety
-    /// See [`super::MicroKernel`]; the CPU must support AVX2 and FMA.
-    #[target_feature(enable = "avx2,fma")]
-    pub unsafe fn kernel_avx2(
-        kc: usize,
-        a: *const f32,
-        rsa: usize,
-        csa: usize,
-        b: *const f32,
-        acc: *mut f32,
-    ) {
-        const MR: usize = 6;
-        let mut c0 = [_mm256_setzero_ps(); MR];
-        let mut c1 = [_mm256_setzero_ps(); MR];
-        let (mut a, mut b) = (a, b);
-        for _ in 0..kc {
-            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·16 of `b`.
-            unsafe {
-                let b0 = _mm256_loadu_ps(b);
-                let b1 = _mm256_loadu_ps(b.add(8));
-                for i in 0..MR {
-                    let ai = _mm256_set1_ps(*a.add(i * rsa));
-                    c0[i] = _mm256_fmadd_ps(ai, b0, c0[i]);
-                    c1[i] = _mm256_fmadd_ps(ai, b1, c1[i]);
-                }
-                // After the last step `a` may point past A's allocation (an in-place
-                // column panel): `add` would be undefined behaviour there (miri).
-                a = a.wrapping_add(csa);
-                b = b.add(16);
-            }
-        }
-        for i in 0..MR {
-            // SAFETY: acc holds 6·16 elements.
-            unsafe {
-                _mm256_storeu_ps(acc.add(i * 16), c0[i]);
-                _mm256_storeu_ps(acc.add(i * 16 + 8), c1[i]);
-            }
-        }
-    }
-
-    /// AVX-512F `12 × 16` kernel for `f64` (into the accumulator tile).
-    ///
-    /// # Safety
-    /// See [`super::MicroKernel`]; the CPU must support AVX-512F.
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn kernel_avx512_f64(
-        kc: usize,
-        a: *const f64,
-        rsa: usize,
-        csa: usize,
-        b: *const f64,
-        acc: *mut f64,
-    ) {
-        // SAFETY: acc holds the 12 × 16 tile with row stride 16; β = 0 does not read it.
-        unsafe { kernel_avx512_f64_fused(kc, a, rsa, csa, b, 16, acc, 16, 1.0, 0.0) }
-    }
-
-    /// AVX-512F `12 × 16` kernel for `f64` updating `C` in place (`C ← α·tile + β·C`).
-    ///
-    /// # Safety
-    /// See [`super::FusedKernel`]; the CPU must support AVX-512F.
-    #[allow(clippy::too_many_arguments)]
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn kernel_avx512_f64_fused(
-        kc: usize,
-        a: *const f64,
-        rsa: usize,
-        csa: usize,
-        b: *const f64,
-        ldb: usize,
-        c: *mut f64,
-        ldc: usize,
-        alpha: f64,
-        beta: f64,
-    ) {
-        const MR: usize = 12;
-        for i in 0..MR {
-            let row = c.wrapping_add(i * ldc) as *const i8;
-            _mm_prefetch::<_MM_HINT_T0>(row);
-            _mm_prefetch::<_MM_HINT_T0>(row.wrapping_add(64));
-        }
-        let mut c0 = [_mm512_setzero_pd(); MR];
-        let mut c1 = [_mm512_setzero_pd(); MR];
-        let (mut a, mut b) = (a, b);
-        for _ in 0..kc {
-            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·16 of `b`.
-            unsafe {
-                let b0 = _mm512_loadu_pd(b);
-                let b1 = _mm512_loadu_pd(b.add(8));
-                for i in 0..MR {
-                    let ai = _mm512_set1_pd(*a.add(i * rsa));
-                    c0[i] = _mm512_fmadd_pd(ai, b0, c0[i]);
-                    c1[i] = _mm512_fmadd_pd(ai, b1, c1[i]);
-                }
-                a = a.wrapping_add(csa);
-                b = b.wrapping_add(ldb);
-            }
-        }
-        let va = _mm512_set1_pd(alpha);
-        // SAFETY: the caller guarantees the 12 × 16 tile at `c` (stride ldc) writable.
-        unsafe {
-            if beta == 0.0 {
-                for i in 0..MR {
-                    let p = c.add(i * ldc);
-                    _mm512_storeu_pd(p, _mm512_mul_pd(va, c0[i]));
-                    _mm512_storeu_pd(p.add(8), _mm512_mul_pd(va, c1[i]));
-                }
-            } else {
-                let vb = _mm512_set1_pd(beta);
-                for i in 0..MR {
-                    let p = c.add(i * ldc);
-                    let (o0, o1) = (_mm512_loadu_pd(p), _mm512_loadu_pd(p.add(8)));
-                    _mm512_storeu_pd(p, _mm512_fmadd_pd(va, c0[i], _mm512_mul_pd(vb, o0)));
-                    _mm512_storeu_pd(p.add(8), _mm512_fmadd_pd(va, c1[i], _mm512_mul_pd(vb, o1)));
-                }
-            }
-        }
-    }
-
-    /// AVX2 + FMA `6 × 8` kernel for `f64`.
-    ///
-    /// # Safety
-    /// See [`super::MicroKernel`]; the CPU must support AVX2 and FMA.
-    #[target_feature(enable = "avx2,fma")]
-    pub unsafe fn kernel_avx2_f64(
-        kc: usize,
-        a: *const f64,
-        rsa: usize,
-        csa: usize,
-        b: *const f64,
-        acc: *mut f64,
-    ) {
-        const MR: usize = 6;
-        let mut c0 = [_mm256_setzero_pd(); MR];
-        let mut c1 = [_mm256_setzero_pd(); MR];
-        let (mut a, mut b) = (a, b);
-        for _ in 0..kc {
-            // SAFETY: the caller guarantees a[i·rsa + p·csa] readable and kc·8 of `b`.
-            unsafe {
-                let b0 = _mm256_loadu_pd(b);
-                let b1 = _mm256_loadu_pd(b.add(4));
-                for i in 0..MR {
-                    let ai = _mm256_set1_pd(*a.add(i * rsa));
-                    c0[i] = _mm256_fmadd_pd(ai, b0, c0[i]);
-                    c1[i] = _mm256_fmadd_pd(ai, b1, c1[i]);
-                }
-                a = a.wrapping_add(csa);
-                b = b.add(8);
-            }
-        }
-        for i in 0..MR {
-            // SAFETY: acc holds 6·8 elements.
-            unsafe {
-                _mm256_storeu_pd(acc.add(i * 8), c0[i]);
-                _mm256_storeu_pd(acc.add(i * 8 + 4), c1[i]);
-            }
-        }
-    }
+    two_vector_kernel!(
+        "AVX-512F `12 × 32` (`f32`)",
+        kernel_avx512,
+        kernel_avx512_fused,
+        "avx512f",
+        f32,
+        12,
+        16,
+        _mm512_setzero_ps,
+        _mm512_loadu_ps,
+        _mm512_storeu_ps,
+        _mm512_set1_ps,
+        _mm512_fmadd_ps,
+        _mm512_mul_ps
+    );
+    two_vector_kernel!(
+        "AVX2 + FMA `6 × 16` (`f32`)",
+        kernel_avx2,
+        kernel_avx2_fused,
+        "avx2,fma",
+        f32,
+        6,
+        8,
+        _mm256_setzero_ps,
+        _mm256_loadu_ps,
+        _mm256_storeu_ps,
+        _mm256_set1_ps,
+        _mm256_fmadd_ps,
+        _mm256_mul_ps
+    );
+    two_vector_kernel!(
+        "AVX-512F `12 × 16` (`f64`)",
+        kernel_avx512_f64,
+        kernel_avx512_f64_fused,
+        "avx512f",
+        f64,
+        12,
+        8,
+        _mm512_setzero_pd,
+        _mm512_loadu_pd,
+        _mm512_storeu_pd,
+        _mm512_set1_pd,
+        _mm512_fmadd_pd,
+        _mm512_mul_pd
+    );
+    two_vector_kernel!(
+        "AVX2 + FMA `6 × 8` (`f64`)",
+        kernel_avx2_f64,
+        kernel_avx2_f64_fused,
+        "avx2,fma",
+        f64,
+        6,
+        4,
+        _mm256_setzero_pd,
+        _mm256_loadu_pd,
+        _mm256_storeu_pd,
+        _mm256_set1_pd,
+        _mm256_fmadd_pd,
+        _mm256_mul_pd
+    );
 }
 
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
@@ -934,7 +848,7 @@ fn f32_kernels() -> alloc::vec::Vec<Kernel<f32>> {
                 nr: 16,
                 f: x86::kernel_avx2 as MicroKernel<f32>,
                 isa: "avx2+fma",
-                fused: None,
+                fused: Some(x86::kernel_avx2_fused as FusedKernel<f32>),
             });
         }
     }
@@ -971,7 +885,7 @@ impl GemmScalar for f32 {
                         nr: 16,
                         f: x86::kernel_avx2 as MicroKernel<f32>,
                         isa: "avx2+fma",
-                        fused: None,
+                        fused: Some(x86::kernel_avx2_fused as FusedKernel<f32>),
                     };
                 }
             }
@@ -1014,7 +928,7 @@ fn f64_kernels() -> alloc::vec::Vec<Kernel<f64>> {
                 nr: 8,
                 f: x86::kernel_avx2_f64 as MicroKernel<f64>,
                 isa: "avx2+fma",
-                fused: None,
+                fused: Some(x86::kernel_avx2_f64_fused as FusedKernel<f64>),
             });
         }
     }
@@ -1049,7 +963,7 @@ impl GemmScalar for f64 {
                     nr: 8,
                     f: x86::kernel_avx2_f64 as MicroKernel<f64>,
                     isa: "avx2+fma",
-                    fused: None,
+                    fused: Some(x86::kernel_avx2_f64_fused as FusedKernel<f64>),
                 };
             }
         }
