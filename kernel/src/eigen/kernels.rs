@@ -1,8 +1,10 @@
 //! Dense kernels of the Lanczos iteration on column-major blocks of vectors, processed in
 //! row chunks that stay in cache. On x86-64 with the `std` feature the CPU is queried at
 //! run time: real `f64` blocks use explicit AVX2+FMA kernels (four vectors per pass over a
-//! basis column), complex ones the portable code compiled for AVX2; everything else (and
-//! `no_std`) uses the portable code.
+//! basis column), complex ones the portable code compiled for AVX-512 or AVX2
+//! ([`multiversion!`](crate::multiversion)); wasm32 with `simd128` has the same explicit
+//! kernels in `simd128` (one driver, [`project_blocks`] / [`subtract_blocks`], over both
+//! instruction sets' inner loops); everything else (and `no_std`) uses the portable code.
 //!
 //! - [`project`]: `H = Vᴴ X` (`p × b`), `p` basis columns against `b` vectors;
 //! - [`subtract`]: `X ← X − V H`;
@@ -16,6 +18,7 @@
 
 use crate::dense::gemm::{gemm, MatMut, MatRef};
 use crate::error::Result;
+use crate::multiversion::multiversion;
 use crate::scalar::Scalar;
 
 /// Scalars of `x` as reals: `f64` itself, or a complex number's `(re, im)` pairs.
@@ -137,33 +140,122 @@ fn subtract_impl<T: Scalar<Real = f64>>(
     }
 }
 
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-mod avx2 {
-    use super::*;
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn project<T: Scalar<Real = f64>>(
-        v: &[T],
-        n: usize,
-        p: usize,
-        x: &[T],
-        b: usize,
-        h: &mut [T],
-    ) {
-        project_impl(v, n, p, x, b, h)
+multiversion! {
+    /// [`project_impl`] compiled for the CPU's instruction set.
+    fn project_auto<T: Scalar<Real = f64>>(
+        v: &[T], n: usize, p: usize, x: &[T], b: usize, h: &mut [T],
+    ) => project_impl
+}
+
+multiversion! {
+    /// [`subtract_impl`] compiled for the CPU's instruction set.
+    fn subtract_auto<T: Scalar<Real = f64>>(
+        v: &[T], n: usize, p: usize, h: &[T], b: usize, x: &mut [T],
+    ) => subtract_impl
+}
+
+/// The two inner loops of the explicit real-`f64` kernels, one implementation per
+/// instruction set; [`project_blocks`] and [`subtract_blocks`] drive them.
+trait Dot4Axpy4 {
+    /// `out[c] = Σ_r a[r]·x_c[r]` for the first `nx` of up to 4 vectors `x_c` of length
+    /// `len`.
+    ///
+    /// # Safety
+    /// `a` and each of the first `nx` pointers of `xs` must be readable for `len` values,
+    /// and the CPU must support the implementation's instructions.
+    unsafe fn dot4(a: *const f64, xs: [*const f64; 4], nx: usize, len: usize, out: &mut [f64; 4]);
+    /// `y_c[r] += coef[c]·a[r]` for the first `ny` of up to 4 vectors `y_c` of length `len`.
+    ///
+    /// # Safety
+    /// `a` must be readable and the first `ny` pointers of `ys` writable for `len` values,
+    /// not overlapping `a`; the CPU must support the implementation's instructions.
+    unsafe fn axpy4(a: *const f64, ys: [*mut f64; 4], coef: [f64; 4], ny: usize, len: usize);
+}
+
+/// `h[i*b + c] = V_iᵀ x_c` with `K`'s inner loops: each basis column is read once per row
+/// chunk for four vectors at a time.
+///
+/// # Safety
+/// The CPU must support `K`'s instructions.
+#[cfg(any(
+    all(feature = "std", target_arch = "x86_64"),
+    all(target_arch = "wasm32", target_feature = "simd128")
+))]
+#[inline(always)]
+unsafe fn project_blocks<K: Dot4Axpy4>(
+    v: &[f64],
+    n: usize,
+    p: usize,
+    x: &[f64],
+    b: usize,
+    h: &mut [f64],
+) {
+    assert!(v.len() >= p * n && x.len() >= b * n && h.len() >= p * b);
+    h[..p * b].fill(0.0);
+    let mut r0 = 0;
+    while r0 < n {
+        let len = (n - r0).min(CHUNK);
+        for i in 0..p {
+            let a = v[i * n + r0..].as_ptr();
+            let mut c0 = 0;
+            while c0 < b {
+                let nx = (b - c0).min(4);
+                let mut xs = [x.as_ptr(); 4];
+                for t in 0..nx {
+                    xs[t] = x[(c0 + t) * n + r0..].as_ptr();
+                }
+                let mut out = [0.0; 4];
+                // SAFETY: every row range r0..r0+len of a column is inside its slice (the
+                // lengths are checked above); the caller vouches for the instructions.
+                unsafe { K::dot4(a, xs, nx, len, &mut out) };
+                for t in 0..nx {
+                    h[i * b + c0 + t] += out[t];
+                }
+                c0 += nx;
+            }
+        }
+        r0 += len;
     }
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn subtract<T: Scalar<Real = f64>>(
-        v: &[T],
-        n: usize,
-        p: usize,
-        h: &[T],
-        b: usize,
-        x: &mut [T],
-    ) {
-        subtract_impl(v, n, p, h, b, x)
-    }
-    pub(super) fn available() -> bool {
-        std::is_x86_feature_detected!("avx2")
+}
+
+/// `x_c −= Σ_i V_i h[i*b + c]` with `K`'s inner loops.
+///
+/// # Safety
+/// The CPU must support `K`'s instructions.
+#[cfg(any(
+    all(feature = "std", target_arch = "x86_64"),
+    all(target_arch = "wasm32", target_feature = "simd128")
+))]
+#[inline(always)]
+unsafe fn subtract_blocks<K: Dot4Axpy4>(
+    v: &[f64],
+    n: usize,
+    p: usize,
+    h: &[f64],
+    b: usize,
+    x: &mut [f64],
+) {
+    assert!(v.len() >= p * n && x.len() >= b * n && h.len() >= p * b);
+    let mut r0 = 0;
+    while r0 < n {
+        let len = (n - r0).min(CHUNK);
+        for i in 0..p {
+            let a = v[i * n + r0..].as_ptr();
+            let mut c0 = 0;
+            while c0 < b {
+                let ny = (b - c0).min(4);
+                let mut ys = [x.as_mut_ptr(); 4];
+                let mut coef = [0.0; 4];
+                for t in 0..ny {
+                    ys[t] = x[(c0 + t) * n + r0..].as_mut_ptr();
+                    coef[t] = -h[i * b + c0 + t];
+                }
+                // SAFETY: as in `project_blocks`; `x` and `v` are distinct slices.
+                unsafe { K::axpy4(a, ys, coef, ny, len) };
+                c0 += ny;
+            }
+        }
+        r0 += len;
     }
 }
 
@@ -191,7 +283,6 @@ fn as_f64_mut<T: Scalar<Real = f64>>(x: &mut [T]) -> Option<&mut [f64]> {
 /// Explicit AVX2 + FMA kernels for real `f64` blocks.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 mod fma {
-    use super::CHUNK;
     use core::arch::x86_64::*;
 
     pub(super) fn available() -> bool {
@@ -264,6 +355,28 @@ mod fma {
         }
     }
 
+    /// The explicit AVX2 + FMA inner loops.
+    pub(super) struct Fma;
+
+    impl super::Dot4Axpy4 for Fma {
+        #[inline(always)]
+        unsafe fn dot4(
+            a: *const f64,
+            xs: [*const f64; 4],
+            nx: usize,
+            len: usize,
+            out: &mut [f64; 4],
+        ) {
+            // SAFETY: forwarded from the caller.
+            unsafe { dot4(a, xs, nx, len, out) }
+        }
+        #[inline(always)]
+        unsafe fn axpy4(a: *const f64, ys: [*mut f64; 4], coef: [f64; 4], ny: usize, len: usize) {
+            // SAFETY: forwarded from the caller.
+            unsafe { axpy4(a, ys, coef, ny, len) }
+        }
+    }
+
     /// `h[i*b + c] = V_iᵀ x_c`.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn project(
@@ -274,29 +387,8 @@ mod fma {
         b: usize,
         h: &mut [f64],
     ) {
-        h[..p * b].fill(0.0);
-        let mut r0 = 0;
-        while r0 < n {
-            let len = (n - r0).min(CHUNK);
-            for i in 0..p {
-                let a = v[i * n + r0..].as_ptr();
-                let mut c0 = 0;
-                while c0 < b {
-                    let nx = (b - c0).min(4);
-                    let mut xs = [x.as_ptr(); 4];
-                    for t in 0..nx {
-                        xs[t] = x[(c0 + t) * n + r0..].as_ptr();
-                    }
-                    let mut out = [0.0; 4];
-                    unsafe { dot4(a, xs, nx, len, &mut out) };
-                    for t in 0..nx {
-                        h[i * b + c0 + t] += out[t];
-                    }
-                    c0 += nx;
-                }
-            }
-            r0 += len;
-        }
+        // SAFETY: this function runs with AVX2 and FMA enabled.
+        unsafe { super::project_blocks::<Fma>(v, n, p, x, b, h) }
     }
 
     /// `x_c −= Σ_i V_i h[i*b + c]`.
@@ -309,26 +401,8 @@ mod fma {
         b: usize,
         x: &mut [f64],
     ) {
-        let mut r0 = 0;
-        while r0 < n {
-            let len = (n - r0).min(CHUNK);
-            for i in 0..p {
-                let a = v[i * n + r0..].as_ptr();
-                let mut c0 = 0;
-                while c0 < b {
-                    let ny = (b - c0).min(4);
-                    let mut ys = [x.as_mut_ptr(); 4];
-                    let mut coef = [0.0; 4];
-                    for t in 0..ny {
-                        ys[t] = x[(c0 + t) * n + r0..].as_mut_ptr();
-                        coef[t] = -h[i * b + c0 + t];
-                    }
-                    unsafe { axpy4(a, ys, coef, ny, len) };
-                    c0 += ny;
-                }
-            }
-            r0 += len;
-        }
+        // SAFETY: this function runs with AVX2 and FMA enabled.
+        unsafe { super::subtract_blocks::<Fma>(v, n, p, h, b, x) }
     }
 }
 
@@ -336,7 +410,7 @@ mod fma {
 /// so these are multiply-then-add).
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 mod simd128 {
-    use super::CHUNK;
+
     use core::arch::wasm32::*;
 
     /// `out[c] = Σ_r a[r]·x_c[r]` for up to 4 vectors `x_c` of length `len`.
@@ -403,60 +477,38 @@ mod simd128 {
         }
     }
 
+    /// The `simd128` inner loops.
+    pub(super) struct Simd128;
+
+    impl super::Dot4Axpy4 for Simd128 {
+        #[inline(always)]
+        unsafe fn dot4(
+            a: *const f64,
+            xs: [*const f64; 4],
+            nx: usize,
+            len: usize,
+            out: &mut [f64; 4],
+        ) {
+            // SAFETY: forwarded from the caller.
+            unsafe { dot4(a, xs, nx, len, out) }
+        }
+        #[inline(always)]
+        unsafe fn axpy4(a: *const f64, ys: [*mut f64; 4], coef: [f64; 4], ny: usize, len: usize) {
+            // SAFETY: forwarded from the caller.
+            unsafe { axpy4(a, ys, coef, ny, len) }
+        }
+    }
+
     /// `h[i*b + c] = V_iᵀ x_c`.
     pub(super) fn project(v: &[f64], n: usize, p: usize, x: &[f64], b: usize, h: &mut [f64]) {
-        assert!(v.len() >= p * n && x.len() >= b * n && h.len() >= p * b);
-        h[..p * b].fill(0.0);
-        let mut r0 = 0;
-        while r0 < n {
-            let len = (n - r0).min(CHUNK);
-            for i in 0..p {
-                let a = v[i * n + r0..].as_ptr();
-                let mut c0 = 0;
-                while c0 < b {
-                    let nx = (b - c0).min(4);
-                    let mut xs = [x.as_ptr(); 4];
-                    for t in 0..nx {
-                        xs[t] = x[(c0 + t) * n + r0..].as_ptr();
-                    }
-                    let mut out = [0.0; 4];
-                    // SAFETY: every row range r0..r0+len of a column is inside its slice
-                    // (the lengths are checked above).
-                    unsafe { dot4(a, xs, nx, len, &mut out) };
-                    for t in 0..nx {
-                        h[i * b + c0 + t] += out[t];
-                    }
-                    c0 += nx;
-                }
-            }
-            r0 += len;
-        }
+        // SAFETY: simd128 is enabled at compile time for this module.
+        unsafe { super::project_blocks::<Simd128>(v, n, p, x, b, h) }
     }
 
     /// `x_c −= Σ_i V_i h[i*b + c]`.
     pub(super) fn subtract(v: &[f64], n: usize, p: usize, h: &[f64], b: usize, x: &mut [f64]) {
-        assert!(v.len() >= p * n && x.len() >= b * n && h.len() >= p * b);
-        let mut r0 = 0;
-        while r0 < n {
-            let len = (n - r0).min(CHUNK);
-            for i in 0..p {
-                let a = v[i * n + r0..].as_ptr();
-                let mut c0 = 0;
-                while c0 < b {
-                    let ny = (b - c0).min(4);
-                    let mut ys = [x.as_mut_ptr(); 4];
-                    let mut coef = [0.0; 4];
-                    for t in 0..ny {
-                        ys[t] = x[(c0 + t) * n + r0..].as_mut_ptr();
-                        coef[t] = -h[i * b + c0 + t];
-                    }
-                    // SAFETY: as in `project`; `x` and `v` are distinct slices.
-                    unsafe { axpy4(a, ys, coef, ny, len) };
-                    c0 += ny;
-                }
-            }
-            r0 += len;
-        }
+        // SAFETY: as in `project`.
+        unsafe { super::subtract_blocks::<Simd128>(v, n, p, h, b, x) }
     }
 }
 
@@ -484,16 +536,12 @@ pub(crate) fn project<T: Scalar<Real = f64>>(
                 return unsafe { fma::project(vf, n, p, xf, b, hf) };
             }
         }
-        if avx2::available() {
-            // SAFETY: the CPU supports AVX2 (checked at run time).
-            return unsafe { avx2::project(v, n, p, x, b, h) };
-        }
     }
     #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
     if let (Some(vf), Some(xf)) = (real_f64(v), real_f64(x)) {
         return simd128::project(vf, n, p, xf, b, reals_mut(h));
     }
-    project_impl(v, n, p, x, b, h)
+    project_auto(v, n, p, x, b, h)
 }
 
 /// `x[c] -= Σ_i V[i] h[i*b + c]`.
@@ -514,14 +562,10 @@ pub(crate) fn subtract<T: Scalar<Real = f64>>(
                 return unsafe { fma::subtract(vf, n, p, hf, b, xf) };
             }
         }
-        if avx2::available() {
-            // SAFETY: the CPU supports AVX2 (checked at run time).
-            return unsafe { avx2::subtract(v, n, p, h, b, x) };
-        }
     }
     #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
     if let (Some(vf), Some(hf)) = (real_f64(v), real_f64(h)) {
         return simd128::subtract(vf, n, p, hf, b, reals_mut(x));
     }
-    subtract_impl(v, n, p, h, b, x)
+    subtract_auto(v, n, p, h, b, x)
 }
