@@ -230,11 +230,7 @@ fuzz_target!(|data: &[u8]| {
         if let Ok(t) = TrainShape::new(&s, &fm) {
             assert_eq!(t.n(), n);
             assert!(t.wks.iter().all(|v| v.is_finite()), "non-finite WKS");
-            assert!(t
-                .pair
-                .s
-                .iter()
-                .all(|z| z.re.is_finite() && z.im.is_finite()));
+            assert!(t.pair.basis.iter().all(|v| v.is_finite()), "non-finite basis");
         }
     }
 });
