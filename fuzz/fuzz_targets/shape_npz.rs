@@ -230,7 +230,10 @@ fuzz_target!(|data: &[u8]| {
         if let Ok(t) = TrainShape::new(&s, &fm) {
             assert_eq!(t.n(), n);
             assert!(t.wks.iter().all(|v| v.is_finite()), "non-finite WKS");
-            assert!(t.pair.basis.iter().all(|v| v.is_finite()), "non-finite basis");
+            assert!(
+                t.pair.basis.iter().all(|v| v.is_finite()),
+                "non-finite basis"
+            );
         }
     }
 });
