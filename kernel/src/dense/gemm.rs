@@ -355,45 +355,25 @@ pub fn gemm_with<T: GemmScalar>(
                         let col0 = jc + jr;
                         let whole = mr_eff == mr && nr_eff == nr;
                         match kernel.fused {
-                            Some(fk) if whole => {
-                                let ctile = &mut cdata[row0 * ld + col0..];
-                                // SAFETY: A as below; B in place (above) or packed; the
-                                // full tile lies in C (row0 + mr ≤ m, col0 + nr ≤ n, so
-                                // its last element (row0+mr−1)·ld + col0+nr−1 is within
-                                // the view checked at construction); the kernel was
-                                // selected for this CPU.
-                                unsafe {
-                                    fk(
-                                        kc,
-                                        aptr,
-                                        rsa,
-                                        csa,
-                                        bptr,
-                                        ldb,
-                                        ctile.as_mut_ptr(),
-                                        ld,
-                                        alpha,
-                                        beta_eff,
-                                    )
+                            Some(fk) => {
+                                // A full tile goes straight into C; a partial one into the
+                                // accumulator tile, copied out below.
+                                let (cptr, ldc, al, be) = if whole {
+                                    (cdata[row0 * ld + col0..].as_mut_ptr(), ld, alpha, beta_eff)
+                                } else {
+                                    (acc.as_mut_ptr(), nr, T::ONE, T::ZERO)
                                 };
-                                ir += mr;
-                                continue;
+                                // SAFETY: A as below; B in place (above) or packed; a full
+                                // tile lies in C (row0 + mr ≤ m, col0 + nr ≤ n, so its last
+                                // element (row0+mr−1)·ld + col0+nr−1 is within the view
+                                // checked at construction), a partial one in `acc`
+                                // (mr·nr); the kernel was selected for this CPU.
+                                unsafe { fk(kc, aptr, rsa, csa, bptr, ldb, cptr, ldc, al, be) };
+                                if whole {
+                                    ir += mr;
+                                    continue;
+                                }
                             }
-                            // SAFETY: as above, into the mr·nr accumulator tile.
-                            Some(fk) => unsafe {
-                                fk(
-                                    kc,
-                                    aptr,
-                                    rsa,
-                                    csa,
-                                    bptr,
-                                    ldb,
-                                    acc.as_mut_ptr(),
-                                    nr,
-                                    T::ONE,
-                                    T::ZERO,
-                                )
-                            },
                             // SAFETY: A is either in bounds in place (above) or a packed
                             // panel of kc·mr elements (zero-padded); B is packed (kc·nr
                             // elements, `ldb = nr`) and `acc` holds mr·nr; the kernel
