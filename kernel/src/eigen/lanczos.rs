@@ -38,6 +38,13 @@ pub enum Which {
     LargestAlgebraic,
     /// The largest `|θ|` (shift inside the spectrum: the `λ` nearest `σ` on both sides).
     LargestMagnitude,
+    /// Every negative `θ` (there are `below` of them: the `λ` below an interior shift `σ`,
+    /// counted by Sylvester's inertia) and then the largest positive ones (the `λ` just
+    /// above `σ`): the `k` smallest `λ` when `σ` lies inside them.
+    Split {
+        /// Number of eigenvalues of `OP` below 0.
+        below: usize,
+    },
 }
 
 /// Parameters of [`lanczos_largest`].
@@ -456,6 +463,16 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
         // Wanted order of the Ritz values: q ↦ column order[q].
         for q in 0..m {
             order[q] = (m - 1 - q) as f64;
+        }
+        if let Which::Split { .. } = params.which {
+            // Negative Ritz values first (ascending), then the positive ones descending.
+            let neg = (0..m).take_while(|&i| d[i] < 0.0).count();
+            for q in 0..neg {
+                order[q] = q as f64;
+            }
+            for q in neg..m {
+                order[q] = (m - 1 - (q - neg)) as f64;
+            }
         }
         if params.which == Which::LargestMagnitude {
             // Insertion sort by |θ| descending (m is small; no allocation).

@@ -6,11 +6,14 @@
 //! - [`shift_invert`]: the operator `(A − σM)⁻¹ M` over a sparse [`Ldlt`](crate::sparse::Ldlt),
 //!   whose largest eigenvalues `θ` give the eigenvalues `λ = σ + 1/θ` of `A φ = λ M φ`
 //!   closest to `σ`;
+//! - `refine`: one Rayleigh–Ritz step of approximate eigenvectors with a definite
+//!   shift-invert factor;
 //! - [`spectrum`]: the per-shape spectra DUO-FM needs (the `k` smallest eigenpairs of the
 //!   cotan Laplacian with DiffusionNet's shift and retry policy, and of the connection
 //!   Laplacian), split by connected components.
 
 pub mod lanczos;
+mod refine;
 pub mod shift_invert;
 pub mod spectrum;
 

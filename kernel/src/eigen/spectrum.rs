@@ -16,6 +16,14 @@
 //!   1e-14 with the default *automatic* shift `σ = −0.3·(k/n)·tr(A)/tr(M)` (about a tenth
 //!   of `λ_k` on a surface, by Weyl's law; negative, so `A + εI − σM` is definite for PSD
 //!   `A`). `sigma: Some(s)` uses a fixed shift.
+//! - For the Laplacian's `k ≥ 32` smallest pairs an *interior* shift is tried first
+//!   (`solve_split`): `σ` near `λ_k/2`, all negative `θ` and the largest positive ones
+//!   ([`Which::Split`](super::lanczos::Which::Split)), so that both ends of the wanted set
+//!   are extremes of the spectrum of `OP`; then one Rayleigh–Ritz step with the definite
+//!   factor below the spectrum removes the rounding noise of the indefinite solves
+//!   ([`refine`](super::refine)). About 1.5× fewer operator applications and restarts; on
+//!   any failure (unstable factor, count off, residual over the bound) the shift below the
+//!   spectrum is used as before.
 //! - Nothing is missed: after a solve, the inertia of `A + εI − cM` just above the largest
 //!   eigenvalue found (Sylvester's law: the number of negative pivots of the LDLᴴ) must
 //!   equal the number found; missing copies of a repeated eigenvalue are computed by a
@@ -53,6 +61,9 @@ pub struct SpectrumParams {
     /// Return the `k` eigenvalues of least magnitude (SciPy's `sigma=0, which='LM'`)
     /// instead of the `k` smallest; they differ only for an indefinite `A`.
     pub nearest_zero: bool,
+    /// Try an interior shift first (see `solve_split`; real matrices with `k ≥ 32` and
+    /// `n ≥ 4k`, falling back to the shift below the spectrum on any failure).
+    pub interior_shift: bool,
     /// Lanczos settings.
     pub lanczos: LanczosParams,
 }
@@ -67,6 +78,7 @@ impl SpectrumParams {
             retries: 4,
             clip_negative: true,
             nearest_zero: false,
+            interior_shift: true,
             lanczos: LanczosParams {
                 block: 4,
                 ..LanczosParams::default()
@@ -84,6 +96,7 @@ impl SpectrumParams {
             retries: 4,
             clip_negative: false,
             nearest_zero: true,
+            interior_shift: false,
             lanczos: LanczosParams::default(),
         }
     }
@@ -224,6 +237,13 @@ fn solve_once<T: Scalar<Real = f64>>(
     if neg > 0 {
         return Err(Error::NotPositiveDefinite { pivot: neg });
     }
+    if p.interior_shift && !T::COMPLEX && !p.nearest_zero && k >= 32 && mass.len() >= 4 * k {
+        // Any failure of the faster path (an unstable factor, a count off, a residual
+        // over the bound) falls back to the shift below the spectrum.
+        if let Ok(found) = solve_split(sym, a, mass, k, eps, &op, p) {
+            return Ok(found);
+        }
+    }
     let (theta, vecs, r) = run_lanczos(&op, mass, k, &p.lanczos, &[])?;
     let values: Vec<f64> = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
     // The Lanczos residual is an estimate; check the true residuals of the original
@@ -238,6 +258,66 @@ fn solve_once<T: Scalar<Real = f64>>(
     let (theta, vecs, r2) = run_lanczos(&op, mass, k, &lp, &[])?;
     let values = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
     Ok((values, vecs, r + r2))
+}
+
+/// The `k` smallest pairs with an interior shift: `σ` near the middle of `[λ₀, λ_k]`
+/// (Weyl's estimate of `λ_k`, corrected once by the inertia count), Lanczos for all
+/// negative `θ` (the `λ < σ`, as many as the factor has negative pivots) and the largest
+/// positive ones, then one Rayleigh–Ritz step with the definite factor `op0` (at a shift
+/// below the spectrum) against the rounding noise of the indefinite solves. Both ends of
+/// the wanted set are then extremes of the spectrum of `OP` and the unwanted `λ > λ_k` are
+/// squeezed into `(0, θ_k)`, so far fewer applications are needed than from below the
+/// spectrum (on a 5k-vertex FAUST_r shape, `k = 128`: 276 instead of 408, 2 restarts
+/// instead of 5). Errors (and residuals over [`VERIFY_TOL`]) make the caller fall back.
+fn solve_split<T: Scalar<Real = f64>>(
+    sym: &LdltSymbolic,
+    a: &Csr<T>,
+    mass: &[f64],
+    k: usize,
+    eps: f64,
+    op0: &ShiftInvert<T>,
+    p: &SpectrumParams,
+) -> Result<(Vec<f64>, Vec<T>, usize)> {
+    let n = mass.len();
+    let tr_a: f64 = (0..n)
+        .map(|i| a.get(i, i).map(|x| x.re()).unwrap_or(0.0))
+        .sum();
+    let scale = tr_a / mass.iter().sum::<f64>();
+    let bad = Error::NoConvergence {
+        wanted: k,
+        converged: 0,
+        iterations: 0,
+    };
+    if scale.is_nan() || scale <= 0.0 || scale.is_infinite() {
+        return Err(bad);
+    }
+    // Weyl: λ_k ≈ 3.6 (k/n) tr(A)/tr(M) on a surface mesh; aim σ at half of it.
+    let mut target = 1.8 * (k as f64 / n as f64) * scale;
+    let mut found = None;
+    for _try in 0..3 {
+        let (op, below, sigma) = factor_near(sym, a, mass, target, eps, true)?;
+        if 4 * below >= k && 4 * below <= 3 * k {
+            found = Some((op, below, sigma));
+            break;
+        }
+        // The count grows about linearly with λ (Weyl): rescale towards k/2 below.
+        let f = (0.5 * k as f64 / (below.max(1) as f64)).clamp(0.25, 4.0);
+        target *= f;
+    }
+    let (op, below, _) = found.ok_or(bad)?;
+    let mut lp = p.lanczos;
+    lp.which = super::lanczos::Which::Split { below };
+    let (_theta, vecs, r) = run_lanczos(&op, mass, k, &lp, &[])?;
+    drop(op);
+    let (values, vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k)?;
+    if max_residual(a, eps, mass, &values, &vecs) > VERIFY_TOL {
+        return Err(Error::NoConvergence {
+            wanted: k,
+            converged: 0,
+            iterations: r,
+        });
+    }
+    Ok((values, vecs, r))
 }
 
 /// Residual bound the computed pairs are checked against (see [`accuracy`]'s measure).

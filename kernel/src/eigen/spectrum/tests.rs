@@ -288,3 +288,61 @@ fn stored_zeros_do_not_join_components() {
     m[1] = 1.0 + 91.0 / 16.0;
     assert_accurate(&a, &m, &[11], SpectrumParams::diffusionnet);
 }
+
+/// The interior-shift path on its own (not just through the fallback chain): all `k`
+/// smallest eigenvalues against the dense solver, residuals and `M`-orthonormality after
+/// the Rayleigh–Ritz step; and the public entry point with the path on and off agrees.
+#[test]
+fn interior_shift_matches_dense_and_the_shift_below() {
+    let mesh = demo_blob(3);
+    let l = cotan_laplacian(&mesh, COTAN_DENOM_EPS);
+    let m = mass_lumped(&mesh);
+    let n = m.len();
+    let k = 64;
+    assert!(n >= 4 * k, "{n}");
+    let p = SpectrumParams::diffusionnet(k);
+    let eps = p.diag_eps;
+    let sym = LdltSymbolic::new(&l).unwrap();
+    let tr_a: f64 = (0..n).map(|i| l.get(i, i).unwrap()).sum();
+    let sigma0 = -0.3 * (k as f64 / n as f64) * tr_a / m.iter().sum::<f64>();
+    let (op0, neg) = factor_at(&sym, &l, &m, sigma0, eps).unwrap();
+    assert_eq!(neg, 0);
+    let (values, vecs, _) = solve_split(&sym, &l, &m, k, eps, &op0, &p).unwrap();
+    let d = dense_gen(&l, eps, &m);
+    for j in 0..k {
+        assert!(
+            (values[j] - d[j]).abs() <= 1e-9 * d[j].abs() + 1e-11 * d[k - 1],
+            "eigenvalue {j}: {} vs dense {}",
+            values[j],
+            d[j]
+        );
+    }
+    assert!(max_residual(&l, eps, &m, &values, &vecs) <= VERIFY_TOL);
+    for i in 0..k {
+        for j in 0..=i {
+            let g: f64 = (0..n)
+                .map(|r| vecs[i * n + r] * m[r] * vecs[j * n + r])
+                .sum();
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!((g - want).abs() < 1e-10, "ΦᵀMΦ[{i},{j}] = {g}");
+        }
+    }
+    let on = generalized_smallest(&l, &m, &p).unwrap();
+    let off = generalized_smallest(
+        &l,
+        &m,
+        &SpectrumParams {
+            interior_shift: false,
+            ..p
+        },
+    )
+    .unwrap();
+    for j in 0..k {
+        assert!(
+            (on.values[j] - off.values[j]).abs() <= 1e-9 * off.values[j].abs() + 1e-11 * d[k - 1],
+            "{j}: {} vs {}",
+            on.values[j],
+            off.values[j]
+        );
+    }
+}

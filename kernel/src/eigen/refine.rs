@@ -1,0 +1,150 @@
+//! Rayleigh–Ritz refinement of approximate eigenvectors by one shift-invert step.
+//!
+//! Given `k` approximate eigenvectors `Φ` of `A φ = λ M φ` (`A` Hermitian, `M` diagonal
+//! positive) and a factor of `A − σ₀M` with `σ₀` below the spectrum (definite, so well
+//! conditioned when `σ₀` is not near an eigenvalue), the refined pairs are the Ritz pairs
+//! of `A` on `Y = (A − σ₀M)⁻¹ M Φ`:
+//! ```text
+//! G = Yᴴ M Y,  B = Yᴴ A Y,  B z = μ G z   (G = L Lᴴ:  L⁻¹ B L⁻ᴴ w = μ w,  z = L⁻ᴴ w)
+//! Φ' = Y z,    λ' = μ
+//! ```
+//! One step of subspace iteration damps an error component along an eigenvector `φ_e`
+//! outside the wanted set by `(λ_j − σ₀)/(λ_e − σ₀)` relative to `φ_j`: the rounding
+//! noise of a Lanczos run at an interior shift (spread over the high end of the spectrum)
+//! is removed, and the Ritz step restores exact `M`-orthonormality and the best
+//! eigenvalues the subspace holds (Saad, *Numerical Methods for Large Eigenvalue
+//! Problems*, §5.1 and §4.3). Real scalars only (the small eigenproblem is real).
+
+use super::kernels::{combine_gemm, gram, CHUNK};
+use super::LinOp;
+use crate::dense::{cholesky, gemm_req, sym_eig};
+use crate::error::{Error, Result};
+use crate::scalar::Scalar;
+use crate::sparse::Csr;
+use alloc::vec::Vec;
+
+/// Refined `(eigenvalues ascending, column-major M-orthonormal vectors)` from the `k`
+/// column-major vectors `phi`, with `op = (A − σ₀M)⁻¹ M` and `A + eps·I` the matrix.
+pub(crate) fn refine<T: Scalar<Real = f64>>(
+    op: &dyn LinOp<T>,
+    a: &Csr<T>,
+    eps: f64,
+    mass: &[f64],
+    phi: &[T],
+    k: usize,
+) -> Result<(Vec<f64>, Vec<T>)> {
+    if T::COMPLEX {
+        return Err(Error::InvalidParameter {
+            what: "Rayleigh-Ritz refinement is implemented for real scalars",
+        });
+    }
+    let n = mass.len();
+    let b = 4usize.min(k.max(1));
+    let mut y = alloc::vec![T::ZERO; n * k];
+    let mut opw = alloc::vec![T::ZERO; op.work_len(b)];
+    let mut c0 = 0;
+    while c0 < k {
+        let bb = b.min(k - c0);
+        op.apply(
+            &phi[c0 * n..(c0 + bb) * n],
+            &mut y[c0 * n..(c0 + bb) * n],
+            bb,
+            &mut opw,
+        )?;
+        c0 += bb;
+    }
+    // Unit M-norm columns, so that G is close to the identity.
+    for c in 0..k {
+        let col = &mut y[c * n..(c + 1) * n];
+        let s: f64 = col.iter().zip(mass).map(|(v, &m)| v.abs2() * m).sum();
+        if s.is_nan() || s <= 0.0 || s.is_infinite() {
+            return Err(Error::NonFiniteResult {
+                what: "refinement step",
+            });
+        }
+        let inv = 1.0 / libm::sqrt(s);
+        col.iter_mut().for_each(|v| *v = v.scale(inv));
+    }
+    let mut my = alloc::vec![T::ZERO; n * k];
+    let mut ay = alloc::vec![T::ZERO; n * k];
+    for c in 0..k {
+        let (yc, myc) = (&y[c * n..(c + 1) * n], &mut my[c * n..(c + 1) * n]);
+        for i in 0..n {
+            myc[i] = yc[i].scale(mass[i]);
+        }
+        let ayc = &mut ay[c * n..(c + 1) * n];
+        a.mul_vec(yc, ayc)?;
+        for i in 0..n {
+            ayc[i] += yc[i].scale(eps);
+        }
+    }
+    let mut work = alloc::vec![0.0; gemm_req()];
+    let mut h = alloc::vec![T::ZERO; 0];
+    let mut g = alloc::vec![0.0; k * k];
+    let mut bm = alloc::vec![0.0; k * k];
+    gram(&y, &my, n, k, &mut g, &mut h, &mut work)?;
+    gram(&y, &ay, n, k, &mut bm, &mut h, &mut work)?;
+    drop((my, ay));
+    for i in 0..k {
+        for j in 0..i {
+            let (s, t) = (
+                0.5 * (g[i * k + j] + g[j * k + i]),
+                0.5 * (bm[i * k + j] + bm[j * k + i]),
+            );
+            g[i * k + j] = s;
+            g[j * k + i] = s;
+            bm[i * k + j] = t;
+            bm[j * k + i] = t;
+        }
+    }
+    cholesky(&mut g, k)?; // lower triangle: L
+                          // C = L⁻¹ B L⁻ᵀ: forward substitution on the columns of B, then on the rows.
+    let lower = |g: &[f64], x: &mut [f64], stride: usize, off: usize| {
+        for i in 0..k {
+            let mut s = x[off + i * stride];
+            for p in 0..i {
+                s -= g[i * k + p] * x[off + p * stride];
+            }
+            x[off + i * stride] = s / g[i * k + i];
+        }
+    };
+    for col in 0..k {
+        lower(&g, &mut bm, k, col);
+    }
+    for row in 0..k {
+        lower(&g, &mut bm, 1, row * k);
+    }
+    for i in 0..k {
+        for j in 0..i {
+            let s = 0.5 * (bm[i * k + j] + bm[j * k + i]);
+            bm[i * k + j] = s;
+            bm[j * k + i] = s;
+        }
+    }
+    let mut mu = alloc::vec![0.0; k];
+    let mut e = alloc::vec![0.0; k];
+    sym_eig(&mut bm, k, &mut mu, &mut e)?;
+    // Z = L⁻ᵀ W (back substitution on each column of W), stored transposed for the GEMM.
+    let mut zt = alloc::vec![0.0; k * k];
+    for q in 0..k {
+        let z = &mut zt[q * k..(q + 1) * k];
+        for i in 0..k {
+            z[i] = bm[i * k + q];
+        }
+        for i in (0..k).rev() {
+            let mut s = z[i];
+            for p in i + 1..k {
+                s -= g[p * k + i] * z[p];
+            }
+            z[i] = s / g[i * k + i];
+        }
+    }
+    let mut out = alloc::vec![T::ZERO; n * k];
+    let mut r0 = 0;
+    while r0 < n {
+        let r1 = (r0 + CHUNK).min(n);
+        combine_gemm(&y, n, k, &zt, k, &mut out[r0..], n, r0, r1, &mut work)?;
+        r0 = r1;
+    }
+    Ok((mu, out))
+}
