@@ -570,34 +570,33 @@ pub(crate) fn subtract<T: Scalar<Real = f64>>(
     subtract_auto(v, n, p, h, b, x)
 }
 
-/// `out[i·k + j] = Re(y_iᴴ x_j)` for the `k` columns of `y` and `x` (column-major `n × k`):
-/// one matrix product for real scalars, [`project`] (then the real parts) for complex ones.
-/// `work` holds [`crate::dense::gemm_req`] reals; `h` (complex only) `k²` scalars.
+/// `out[i·ld + j] = Re(y_iᴴ x_j)` for the `k` columns `y_i` of `y` and the `c` columns `x_j`
+/// of `x` (both column-major with `n` rows): one matrix product for real scalars,
+/// [`project`] (then the real parts) for complex ones. `work` holds
+/// [`crate::dense::gemm_req`] reals; `h` (complex only) `k·c` scalars.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn gram<T: Scalar<Real = f64>>(
     y: &[T],
     x: &[T],
     n: usize,
     k: usize,
+    c: usize,
     out: &mut [f64],
+    ld: usize,
     h: &mut [T],
     work: &mut [f64],
 ) -> Result<()> {
     if T::COMPLEX {
-        project(y, n, k, x, k, h);
-        for (o, v) in out[..k * k].iter_mut().zip(&h[..k * k]) {
-            *o = v.re();
+        project(y, n, k, x, c, h);
+        for i in 0..k {
+            for j in 0..c {
+                out[i * ld + j] = h[i * c + j].re();
+            }
         }
         return Ok(());
     }
     let (yf, xf) = (reals(y), reals(x));
     let a = MatRef::row_major(&yf[..k * n], k, n)?;
-    let b = MatRef::new(&xf[..k * n], n, k, 1, n)?;
-    gemm(
-        1.0,
-        a,
-        b,
-        0.0,
-        MatMut::row_major(&mut out[..k * k], k, k)?,
-        work,
-    )
+    let b = MatRef::new(&xf[..c * n], n, c, 1, n)?;
+    gemm(1.0, a, b, 0.0, MatMut::new(out, k, c, ld)?, work)
 }

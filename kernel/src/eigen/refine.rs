@@ -23,6 +23,9 @@ use crate::scalar::Scalar;
 use crate::sparse::Csr;
 use alloc::vec::Vec;
 
+/// Columns of `M·Y` and `A·Y` formed at a time (memory: two `n × 16` blocks).
+const COLUMN_BLOCK: usize = 16;
+
 /// Refined `(eigenvalues ascending, column-major M-orthonormal vectors)` from the `k`
 /// column-major vectors `phi`, with `op = (A − σ₀M)⁻¹ M` and `A + eps·I` the matrix.
 pub(crate) fn refine<T: Scalar<Real = f64>>(
@@ -65,25 +68,33 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
         let inv = 1.0 / libm::sqrt(s);
         col.iter_mut().for_each(|v| *v = v.scale(inv));
     }
-    let mut my = alloc::vec![T::ZERO; n * k];
-    let mut ay = alloc::vec![T::ZERO; n * k];
-    for c in 0..k {
-        let (yc, myc) = (&y[c * n..(c + 1) * n], &mut my[c * n..(c + 1) * n]);
-        for i in 0..n {
-            myc[i] = yc[i].scale(mass[i]);
-        }
-        let ayc = &mut ay[c * n..(c + 1) * n];
-        a.mul_vec(yc, ayc)?;
-        for i in 0..n {
-            ayc[i] += yc[i].scale(eps);
-        }
-    }
+    // G and B by column blocks: M·Y and A·Y are never held whole.
+    let cb = COLUMN_BLOCK.min(k);
+    let mut my = alloc::vec![T::ZERO; n * cb];
+    let mut ay = alloc::vec![T::ZERO; n * cb];
     let mut work = alloc::vec![0.0; gemm_req()];
     let mut h = alloc::vec![T::ZERO; 0];
     let mut g = alloc::vec![0.0; k * k];
     let mut bm = alloc::vec![0.0; k * k];
-    gram(&y, &my, n, k, &mut g, &mut h, &mut work)?;
-    gram(&y, &ay, n, k, &mut bm, &mut h, &mut work)?;
+    let mut c0 = 0;
+    while c0 < k {
+        let w = cb.min(k - c0);
+        for c in 0..w {
+            let yc = &y[(c0 + c) * n..(c0 + c + 1) * n];
+            let myc = &mut my[c * n..(c + 1) * n];
+            for i in 0..n {
+                myc[i] = yc[i].scale(mass[i]);
+            }
+            let ayc = &mut ay[c * n..(c + 1) * n];
+            a.mul_vec(yc, ayc)?;
+            for i in 0..n {
+                ayc[i] += yc[i].scale(eps);
+            }
+        }
+        gram(&y, &my, n, k, w, &mut g[c0..], k, &mut h, &mut work)?;
+        gram(&y, &ay, n, k, w, &mut bm[c0..], k, &mut h, &mut work)?;
+        c0 += w;
+    }
     drop((my, ay));
     for i in 0..k {
         for j in 0..i {
