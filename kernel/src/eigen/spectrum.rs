@@ -260,14 +260,18 @@ fn solve_once<T: Scalar<Real = f64>>(
     Ok((values, vecs, r + r2))
 }
 
+/// Rayleigh–Ritz steps the interior-shift path may take before it gives up.
+const REFINE_STEPS: usize = 3;
+
 /// Lanczos tolerance of the interior-shift path (see `solve_split`).
 const SPLIT_TOL: f64 = 1e-11;
 
 /// The `k` smallest pairs with an interior shift: `σ` near the middle of `[λ₀, λ_k]`
 /// (Weyl's estimate of `λ_k`, corrected once by the inertia count), Lanczos for all
 /// negative `θ` (the `λ < σ`, as many as the factor has negative pivots) and the largest
-/// positive ones, then one Rayleigh–Ritz step with the definite factor `op0` (at a shift
-/// below the spectrum) against the rounding noise of the indefinite solves. Both ends of
+/// positive ones, then a Rayleigh–Ritz step with the definite factor `op0` (at a shift
+/// below the spectrum; up to [`REFINE_STEPS`] while the residuals exceed the bound) against
+/// the rounding noise of the indefinite solves. Both ends of
 /// the wanted set are then extremes of the spectrum of `OP` and the unwanted `λ > λ_k` are
 /// squeezed into `(0, θ_k)`, so far fewer applications are needed than from below the
 /// spectrum (on a 5k-vertex FAUST_r shape, `k = 128`: no restart instead of 5). Errors (and residuals over [`VERIFY_TOL`]) make the caller fall back.
@@ -316,13 +320,20 @@ fn solve_split<T: Scalar<Real = f64>>(
     lp.tol = lp.tol.max(SPLIT_TOL);
     let (_theta, vecs, r) = run_lanczos(&op, mass, k, &lp, &[])?;
     drop(op);
-    let (values, vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k)?;
-    if max_residual(a, eps, mass, &values, &vecs) > VERIFY_TOL {
-        return Err(Error::NoConvergence {
-            wanted: k,
-            converged: 0,
-            iterations: r,
-        });
+    let (mut values, mut vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k)?;
+    // One step nearly always suffices; a second one costs far less than the fallback
+    // (pyFM's lion: 1.1e-9 after one step, 7.5e-11 after two).
+    let mut steps = 1;
+    while max_residual(a, eps, mass, &values, &vecs) > VERIFY_TOL {
+        if steps == REFINE_STEPS {
+            return Err(Error::NoConvergence {
+                wanted: k,
+                converged: 0,
+                iterations: r,
+            });
+        }
+        (values, vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k)?;
+        steps += 1;
     }
     Ok((values, vecs, r))
 }
