@@ -223,7 +223,9 @@ fn factor_near<T: Scalar<Real = f64>>(
 }
 
 /// One attempt at the `k` smallest pairs of `(A + εI, M)` with the shift `sigma0`, which
-/// must lie below the spectrum (checked by the inertia of the factor).
+/// must lie below the spectrum (checked by the inertia of the factor); `scale` is
+/// `|tr A| / tr M` (for the interior shift's estimate of `λ_k`).
+#[allow(clippy::too_many_arguments)]
 fn solve_once<T: Scalar<Real = f64>>(
     sym: &LdltSymbolic,
     a: &Csr<T>,
@@ -231,6 +233,7 @@ fn solve_once<T: Scalar<Real = f64>>(
     k: usize,
     eps: f64,
     sigma0: f64,
+    scale: f64,
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
     let (op, neg) = factor_at(sym, a, mass, sigma0, eps)?;
@@ -240,7 +243,7 @@ fn solve_once<T: Scalar<Real = f64>>(
     if p.interior_shift && !T::COMPLEX && !p.nearest_zero && k >= 32 && mass.len() >= 4 * k {
         // Any failure of the faster path (an unstable factor, a count off, a residual
         // over the bound) falls back to the shift below the spectrum.
-        if let Ok(found) = solve_split(sym, a, mass, k, eps, &op, p) {
+        if let Ok(found) = solve_split(sym, a, mass, k, eps, &op, scale, p) {
             return Ok(found);
         }
     }
@@ -267,14 +270,17 @@ const REFINE_STEPS: usize = 3;
 const SPLIT_TOL: f64 = 1e-11;
 
 /// The `k` smallest pairs with an interior shift: `σ` near the middle of `[λ₀, λ_k]`
-/// (Weyl's estimate of `λ_k`, corrected once by the inertia count), Lanczos for all
+/// (Weyl's estimate of `λ_k` from `scale = |tr A| / tr M`, moved by the inertia count until
+/// between a quarter and three quarters of the wanted pairs lie below it), Lanczos for all
 /// negative `θ` (the `λ < σ`, as many as the factor has negative pivots) and the largest
 /// positive ones, then a Rayleigh–Ritz step with the definite factor `op0` (at a shift
 /// below the spectrum; up to [`REFINE_STEPS`] while the residuals exceed the bound) against
-/// the rounding noise of the indefinite solves. Both ends of
-/// the wanted set are then extremes of the spectrum of `OP` and the unwanted `λ > λ_k` are
-/// squeezed into `(0, θ_k)`, so far fewer applications are needed than from below the
-/// spectrum (on a 5k-vertex FAUST_r shape, `k = 128`: no restart instead of 5). Errors (and residuals over [`VERIFY_TOL`]) make the caller fall back.
+/// the rounding noise of the indefinite solves. Both ends of the wanted set are then
+/// extremes of the spectrum of `OP` and the unwanted `λ > λ_k` are squeezed into
+/// `(0, θ_k)`, so far fewer applications are needed than from below the spectrum (on a
+/// 5k-vertex FAUST_r shape, `k = 128`: no restart instead of 5). Errors (and residuals over
+/// [`VERIFY_TOL`]) make the caller fall back.
+#[allow(clippy::too_many_arguments)]
 fn solve_split<T: Scalar<Real = f64>>(
     sym: &LdltSymbolic,
     a: &Csr<T>,
@@ -282,13 +288,10 @@ fn solve_split<T: Scalar<Real = f64>>(
     k: usize,
     eps: f64,
     op0: &ShiftInvert<T>,
+    scale: f64,
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
     let n = mass.len();
-    let tr_a: f64 = (0..n)
-        .map(|i| a.get(i, i).map(|x| x.re()).unwrap_or(0.0))
-        .sum();
-    let scale = tr_a / mass.iter().sum::<f64>();
     let bad = Error::NoConvergence {
         wanted: k,
         converged: 0,
@@ -560,7 +563,7 @@ fn solve_connected<T: Scalar<Real = f64>>(
     let mut attempt = 0;
     let mut moves = 0;
     while attempt <= p.retries {
-        match solve_once(&sym, a, mass, want, eps, sigma, p)
+        match solve_once(&sym, a, mass, want, eps, sigma, scale, p)
             .and_then(|found| complete_by_inertia(&sym, a, mass, want, eps, sigma, found, p))
         {
             Ok((values, vecs, r)) => {

@@ -307,7 +307,8 @@ fn interior_shift_matches_dense_and_the_shift_below() {
     let sigma0 = -0.3 * (k as f64 / n as f64) * tr_a / m.iter().sum::<f64>();
     let (op0, neg) = factor_at(&sym, &l, &m, sigma0, eps).unwrap();
     assert_eq!(neg, 0);
-    let (values, vecs, _) = solve_split(&sym, &l, &m, k, eps, &op0, &p).unwrap();
+    let scale = tr_a / m.iter().sum::<f64>();
+    let (values, vecs, _) = solve_split(&sym, &l, &m, k, eps, &op0, scale, &p).unwrap();
     let d = dense_gen(&l, eps, &m);
     for j in 0..k {
         assert!(
