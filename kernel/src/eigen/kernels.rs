@@ -237,6 +237,9 @@ unsafe fn subtract_blocks<K: Dot4Axpy4>(
     x: &mut [f64],
 ) {
     assert!(v.len() >= p * n && x.len() >= b * n && h.len() >= p * b);
+    // Every pointer into `x` derives from this one (a fresh `&mut x[..]` per vector would
+    // invalidate the others under Stacked Borrows; found by miri).
+    let xp = x.as_mut_ptr();
     let mut r0 = 0;
     while r0 < n {
         let len = (n - r0).min(CHUNK);
@@ -245,10 +248,11 @@ unsafe fn subtract_blocks<K: Dot4Axpy4>(
             let mut c0 = 0;
             while c0 < b {
                 let ny = (b - c0).min(4);
-                let mut ys = [x.as_mut_ptr(); 4];
+                let mut ys = [xp; 4];
                 let mut coef = [0.0; 4];
                 for t in 0..ny {
-                    ys[t] = x[(c0 + t) * n + r0..].as_mut_ptr();
+                    // SAFETY: (c0 + t)·n + r0 + len ≤ b·n ≤ x.len() (asserted above).
+                    ys[t] = unsafe { xp.add((c0 + t) * n + r0) };
                     coef[t] = -h[i * b + c0 + t];
                 }
                 // SAFETY: as in `project_blocks`; `x` and `v` are distinct slices.
