@@ -11,7 +11,7 @@ use alloc::vec::Vec;
 
 use crate::descriptors::{wks, WksParams};
 use crate::error::{Error, Result};
-use crate::fmap::{pair_loss_with, spectral_gradient, FmapParams, PairShape};
+use crate::fmap::{pair_loss_projected, spectral_gradient, FmapParams, PairShape};
 use crate::io::shape_npz::ShapeData;
 use crate::nn::{Adam, DiffusionNet, Mode, ShapeInput, Tape};
 
@@ -82,6 +82,14 @@ struct Side {
     /// `out` in f64 for the map layers, and the f64 gradient they return.
     out64: Vec<f64>,
     gf64: Vec<f64>,
+    /// The projected features `Pᵀ F` (computed on the side's own thread).
+    proj: Vec<f64>,
+    /// The map layers' gradient with respect to `proj` (empty before the map layers ran),
+    /// and whether it has the `Q` rows.
+    gproj: Vec<f64>,
+    gproj_q: bool,
+    /// GEMM workspace of the projections.
+    work: Vec<f64>,
 }
 
 /// The network, its optimiser state and the per-shape buffers.
@@ -99,18 +107,46 @@ pub struct Trainer {
     /// no clipping, as the official code).
     pub clip_grad: Option<f64>,
     sides: [Side; 2],
-    /// GEMM workspace of the map layers (two workspaces when `parallel`: the projections
-    /// then use both threads).
-    fmap_work: Vec<f64>,
 }
 
+/// Forward pass of one shape and the projection of its features onto the map layers'
+/// basis (`side.proj`), on the caller's thread.
 fn run_side(net: &DiffusionNet<f32>, s: &TrainShape, mode: Mode, side: &mut Side) -> Result<()> {
     let c_out = net.config.c_out;
     side.out.resize(s.n() * c_out, 0.0);
-    net.forward(&s.input, &s.wks, mode, &mut side.tape, &mut side.out)
+    net.forward(&s.input, &s.wks, mode, &mut side.tape, &mut side.out)?;
+    side.out64.clear();
+    side.out64.extend(side.out.iter().map(|&v| v as f64));
+    side.work.resize(crate::dense::gemm_req(), 0.0);
+    side.proj = s.pair.project(&side.out64, c_out, &mut side.work)?;
+    Ok(())
 }
 
+/// The map layers' gradient taken back to the features (`side.gf`), then the backward pass
+/// of one shape, on the caller's thread.
 fn back_side(net: &DiffusionNet<f32>, s: &TrainShape, side: &mut Side) -> Result<()> {
+    let c_out = net.config.c_out;
+    if side.gproj.is_empty() {
+        return Err(Error::InvalidParameter {
+            what: "backward pass without the map layers' gradient",
+        });
+    }
+    side.gf64.resize(s.n() * c_out, 0.0);
+    s.pair.project_back(
+        &side.gproj,
+        side.gproj_q,
+        c_out,
+        &mut side.gf64,
+        &mut side.work,
+    )?;
+    // A finite loss can still have an overflowing gradient (huge weights or features).
+    if !side.gf64.iter().all(|g| g.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "functional-map loss gradient",
+        });
+    }
+    side.gf.clear();
+    side.gf.extend(side.gf64.iter().map(|&v| v as f32));
     side.grads.iter_mut().for_each(|g| *g = 0.0);
     net.backward(
         &s.input,
@@ -133,6 +169,10 @@ impl Trainer {
             gf: Vec::new(),
             out64: Vec::new(),
             gf64: Vec::new(),
+            proj: Vec::new(),
+            gproj: Vec::new(),
+            gproj_q: false,
+            work: Vec::new(),
         };
         Trainer {
             adam: Adam::new(total),
@@ -141,7 +181,6 @@ impl Trainer {
             parallel: cfg!(feature = "parallel"),
             clip_grad: None,
             sides: [side(), side()],
-            fmap_work: Vec::new(),
         }
     }
 
@@ -180,36 +219,16 @@ impl Trainer {
         with_grad: bool,
     ) -> Result<StepReport> {
         let d = self.net.config.c_out;
-        for side in &mut self.sides {
-            side.out64.clear();
-            side.out64.extend(side.out.iter().map(|&v| v as f64));
-            side.gf64.resize(side.out.len(), 0.0);
-        }
         let [s0, s1] = &mut self.sides;
-        let grads = if with_grad {
-            Some((&mut s0.gf64[..], &mut s1.gf64[..]))
-        } else {
-            None
-        };
-        let ws = crate::dense::gemm_req() * if self.parallel { 2 } else { 1 };
-        if self.fmap_work.len() != ws {
-            self.fmap_work.resize(ws, 0.0);
-        }
-        let o = pair_loss_with(
-            &a.pair,
-            &b.pair,
-            &s0.out64,
-            &s1.out64,
-            d,
-            &self.fmap,
-            grads,
-            &mut self.fmap_work,
+        s0.gproj.clear();
+        s1.gproj.clear();
+        let (o, cg) = pair_loss_projected(
+            &a.pair, &b.pair, &s0.proj, &s1.proj, d, &self.fmap, with_grad,
         )?;
-        if with_grad {
-            for side in &mut self.sides {
-                side.gf.clear();
-                side.gf.extend(side.gf64.iter().map(|&v| v as f32));
-            }
+        if let Some(cg) = cg {
+            // The adjoint projections run in each side's backward thread.
+            (s0.gproj, s1.gproj) = (cg.ga, cg.gb);
+            (s0.gproj_q, s1.gproj_q) = (cg.with_q, cg.with_q);
         }
         Ok(StepReport {
             loss: o.loss,

@@ -15,5 +15,8 @@ pub mod pair;
 pub mod regularized;
 pub mod spectral_gradient;
 
-pub use pair::{pair_loss, pair_loss_with, FmapParams, PairOutput, PairShape};
+pub use pair::{
+    pair_loss, pair_loss_projected, pair_loss_with, CoefficientGrads, FmapParams, PairOutput,
+    PairShape,
+};
 pub use spectral_gradient::spectral_gradient;

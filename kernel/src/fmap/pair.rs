@@ -139,13 +139,14 @@ impl PairShape {
     }
 
     /// Width of [`basis`](Self::basis).
-    fn width(&self) -> usize {
+    pub fn width(&self) -> usize {
         self.k + 2 * self.kq
     }
 
     /// `Pᵀ F` (`(k + 2k_Q) × d`): `A = Φᵀ M F` in the first `k` rows, then `Re(S F)` and
-    /// `Im(S F)`.
-    fn project(&self, f: &[f64], d: usize, work: &mut [f64]) -> Result<Vec<f64>> {
+    /// `Im(S F)`. `f` is `n × d`; `work` holds [`gemm_req`] reals (twice that lets the
+    /// product use two threads with the `parallel` feature).
+    pub fn project(&self, f: &[f64], d: usize, work: &mut [f64]) -> Result<Vec<f64>> {
         let w = self.width();
         let mut out = vec![0.0; w * d];
         gemm(
@@ -160,8 +161,9 @@ impl PairShape {
     }
 
     /// `G_F = M Φ G_A + Re(Sᴴ G_{A_Q})` from `g = [G_A; Re G_{A_Q}; Im G_{A_Q}]`
-    /// (`(k + 2k_Q) × d`, or only `G_A`, `k × d`, when `with_q` is false).
-    fn project_back(
+    /// (`(k + 2k_Q) × d`, or only `G_A`, `k × d`, when `with_q` is false) into `gf`
+    /// (`n × d`); `work` as for [`PairShape::project`].
+    pub fn project_back(
         &self,
         g: &[f64],
         with_q: bool,
@@ -237,6 +239,56 @@ pub fn pair_loss_with(
             got: f1.len(),
         });
     }
+    let pa = s1.project(f1, d, work)?;
+    let pb = s2.project(f2, d, work)?;
+    let with_grads = grads.is_some();
+    let (out, cg) = pair_loss_projected(s1, s2, &pa, &pb, d, p, with_grads)?;
+    if let (Some((grad_f1, grad_f2)), Some(cg)) = (grads, cg) {
+        if grad_f1.len() != s1.n * d || grad_f2.len() != s2.n * d {
+            return Err(Error::ShapeMismatch {
+                what: "feature gradient buffers",
+                expected: s1.n * d,
+                got: grad_f1.len(),
+            });
+        }
+        s1.project_back(&cg.ga, cg.with_q, d, grad_f1, work)?;
+        s2.project_back(&cg.gb, cg.with_q, d, grad_f2, work)?;
+        // A finite loss can still have an overflowing gradient (huge weights or features).
+        if !grad_f1.iter().chain(grad_f2.iter()).all(|g| g.is_finite()) {
+            return Err(Error::NonFiniteResult {
+                what: "functional-map loss gradient",
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Gradients of the loss with respect to the projected features of [`pair_loss_projected`]:
+/// `g = [G_A; Re G_{A_Q}; Im G_{A_Q}]` per shape (only `G_A` when `with_q` is false), for
+/// [`PairShape::project_back`].
+#[derive(Clone, Debug)]
+pub struct CoefficientGrads {
+    /// Of the source shape's projection.
+    pub ga: Vec<f64>,
+    /// Of the target shape's projection.
+    pub gb: Vec<f64>,
+    /// Whether the `Q` rows are included.
+    pub with_q: bool,
+}
+
+/// The part of [`pair_loss_with`] after the projections: `pa = P₁ᵀ F₁` and `pb = P₂ᵀ F₂`
+/// (each `(k + 2k_Q) × d`, from [`PairShape::project`]) give `C`, `Q`, the loss and, with
+/// `with_grads`, its gradients with respect to `pa` and `pb`. The projections and their
+/// adjoints can so run where the features are (e.g. on each shape's own thread).
+pub fn pair_loss_projected(
+    s1: &PairShape,
+    s2: &PairShape,
+    pa: &[f64],
+    pb: &[f64],
+    d: usize,
+    p: &FmapParams,
+    with_grads: bool,
+) -> Result<(PairOutput, Option<CoefficientGrads>)> {
     let (k, kq) = (p.k, p.kq);
     if s1.k != k || s2.k != k || s1.kq != kq || s2.kq != kq {
         return Err(Error::ShapeMismatch {
@@ -245,8 +297,14 @@ pub fn pair_loss_with(
             got: s1.k,
         });
     }
-    let pa = s1.project(f1, d, work)?;
-    let pb = s2.project(f2, d, work)?;
+    let w = s1.width();
+    if pa.len() != w * d || pb.len() != w * d {
+        return Err(Error::ShapeMismatch {
+            what: "projected features ((k + 2 k_Q) × d)",
+            expected: w * d,
+            got: pa.len(),
+        });
+    }
     let (a, b) = (&pa[..k * d], &pb[..k * d]);
     let mask = resolvent_mask(&s1.evals, &s2.evals, p.gamma)?;
     let cs = RegularizedSolve::forward(a, b, k, k, d, &mask, p.lambda)?;
@@ -262,7 +320,7 @@ pub fn pair_loss_with(
                 .map(|(&x, &y)| Complex64::new(x, y))
                 .collect()
         };
-        let (aq, bq) = (complex(&pa), complex(&pb));
+        let (aq, bq) = (complex(pa), complex(pb));
         let maskq = resolvent_mask(&s1.cevals, &s2.cevals, p.gamma)?;
         let qs = RegularizedSolve::forward(&aq, &bq, kq, kq, d, &maskq, p.lambda)?;
         let (lq, gq) = orthogonality(&qs.x, kq);
@@ -276,14 +334,8 @@ pub fn pair_loss_with(
             what: "functional-map loss",
         });
     }
-    if let Some((grad_f1, grad_f2)) = grads {
-        if grad_f1.len() != s1.n * d || grad_f2.len() != s2.n * d {
-            return Err(Error::ShapeMismatch {
-                what: "feature gradient buffers",
-                expected: s1.n * d,
-                got: grad_f1.len(),
-            });
-        }
+    let mut cg = None;
+    if with_grads {
         let gc: Vec<f64> = gc.iter().map(|g| g * p.w_c).collect();
         let (mut ga, mut gb) = cs.backward(a, b, d, &gc);
         if let (true, Some((aq, bq, qs, gq))) = (use_q, q_parts.as_ref()) {
@@ -295,22 +347,22 @@ pub fn pair_loss_with(
                 g.extend(z.iter().map(|v| v.im));
             }
         }
-        s1.project_back(&ga, use_q, d, grad_f1, work)?;
-        s2.project_back(&gb, use_q, d, grad_f2, work)?;
-        // A finite loss can still have an overflowing gradient (huge weights or features).
-        if !grad_f1.iter().chain(grad_f2.iter()).all(|g| g.is_finite()) {
-            return Err(Error::NonFiniteResult {
-                what: "functional-map loss gradient",
-            });
-        }
+        cg = Some(CoefficientGrads {
+            ga,
+            gb,
+            with_q: use_q,
+        });
     }
-    Ok(PairOutput {
-        c: cs.x,
-        q,
-        loss_c,
-        loss_q,
-        loss,
-    })
+    Ok((
+        PairOutput {
+            c: cs.x,
+            q,
+            loss_c,
+            loss_q,
+            loss,
+        },
+        cg,
+    ))
 }
 
 #[cfg(test)]
