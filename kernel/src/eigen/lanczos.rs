@@ -5,9 +5,11 @@
 //! For an operator `OP` self-adjoint in the `M`-inner product, the method builds an
 //! `M`-orthonormal basis `V = [V_0 … V_{m/b−1}]` of blocks of `b` vectors with
 //! `OP V = V T + V_res R E_lastᵀ`, where `T = Vᴴ M OP V` is the `m × m` Rayleigh quotient.
-//! Every new block is orthogonalised against the whole basis twice (classical Gram–Schmidt,
-//! "twice is enough"), and `T`'s columns are the coefficients found, so `T` is exactly the
-//! projected matrix whatever its structure. At a restart the `l` Ritz vectors of largest
+//! Every new block is orthogonalised (classical Gram–Schmidt) first against the newest two
+//! blocks, where a Lanczos step's coupling lies, then against the whole basis, and a
+//! second time against the whole basis when the first global pass removed more than
+//! `1 − 1/√2` of a column's norm (the DGKS criterion; "twice is enough"). `T`'s columns are
+//! the coefficients found, so `T` is exactly the projected matrix whatever its structure. At a restart the `l` Ritz vectors of largest
 //! Ritz value are kept (`V ← V S_l`, `T ← diag(θ_l)`) and the residual block continues the
 //! basis. A Ritz pair `(θ_i, V s_i)` has residual norm `‖R s_i^{last}‖`; it is converged
 //! when that is at most `tol·|θ_i|`.
@@ -147,7 +149,7 @@ pub fn lanczos_req<T: Scalar>(
         + (m + b).max(p.max_deflate) * b // H
         + CHUNK * m          // rotation scratch
         + op_work;
-    let reals = 2 * m * m + 4 * m + b * b + b + gemm_req();
+    let reals = 2 * m * m + 4 * m + b * b + 2 * b + gemm_req();
     Ok((scalars, reals))
 }
 
@@ -168,12 +170,44 @@ impl SplitMix {
     }
 }
 
-fn m_norm<T: Scalar<Real = f64>>(x: &[T], mass: &[f64]) -> f64 {
-    let mut s = 0.0;
-    for (v, &m) in x.iter().zip(mass) {
+/// Blocks of the newest basis vectors orthogonalised against before the global pass.
+const LOCAL_WINDOW: usize = 2;
+
+/// `‖x‖_M`, summed in four interleaved partial sums (four independent dependency chains
+/// instead of one: the reduction is latency-bound otherwise).
+pub(crate) fn m_norm<T: Scalar<Real = f64>>(x: &[T], mass: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (xc, xr) = x.split_at(x.len() - x.len() % 4);
+    for (v, m) in xc.chunks_exact(4).zip(mass.chunks_exact(4)) {
+        for l in 0..4 {
+            acc[l] += v[l].abs2() * m[l];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (v, &m) in xr.iter().zip(&mass[xc.len()..]) {
         s += v.abs2() * m;
     }
     libm::sqrt(s)
+}
+
+/// `xᴴ M y`, in four interleaved partial sums as [`m_norm`].
+fn m_dot<T: Scalar<Real = f64>>(x: &[T], y: &[T], mass: &[f64]) -> T {
+    let mut acc = [T::ZERO; 4];
+    let len = x.len() - x.len() % 4;
+    for ((xv, yv), m) in x[..len]
+        .chunks_exact(4)
+        .zip(y[..len].chunks_exact(4))
+        .zip(mass.chunks_exact(4))
+    {
+        for l in 0..4 {
+            acc[l] += xv[l].conj() * yv[l].scale(m[l]);
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for i in len..x.len() {
+        s += x[i].conj() * y[i].scale(mass[i]);
+    }
+    s
 }
 
 fn times_mass<T: Scalar<Real = f64>>(src: &[T], mass: &[f64], dst: &mut [T], n: usize, b: usize) {
@@ -207,11 +241,34 @@ fn orthonormalize<T: Scalar<Real = f64>>(
     let nd = defl.len() / n.max(1);
     // DGKS: the second Gram–Schmidt pass runs only when the first removed more than
     // 1 − 1/√2 of some column's norm (Daniel, Gragg, Kaufman & Stewart 1976).
-    // r holds R (b × b) followed by the incoming norms (b), the reference for both the
-    // DGKS test and breakdown detection.
-    let (r, norm0) = r.split_at_mut(b * b);
+    // r holds R (b × b), the incoming norms (b; the reference of breakdown detection) and
+    // the norms after the local pass (b; the reference of the DGKS test).
+    let (r, rest) = r.split_at_mut(b * b);
+    let (norm_in, norm0) = rest.split_at_mut(b);
     for c in 0..b {
-        norm0[c] = m_norm(&w[c * n..(c + 1) * n], mass);
+        norm_in[c] = m_norm(&w[c * n..(c + 1) * n], mass);
+    }
+    // First against the newest basis vectors alone: in exact arithmetic a Lanczos step
+    // couples only to the last two blocks, so after this cheap pass the global pass removes
+    // little and DGKS usually spares the second one.
+    let first = p.saturating_sub(LOCAL_WINDOW * b);
+    if first > 0 {
+        times_mass(w, mass, mw, n, b);
+        let win = &v[first * n..p * n];
+        project(win, n, p - first, mw, b, h);
+        subtract(win, n, p - first, h, b, w);
+        if let Some(acc) = hs.as_deref_mut() {
+            for q in 0..(p - first) * b {
+                acc[first * b + q] += h[q].re();
+            }
+        }
+    }
+    for c in 0..b {
+        norm0[c] = if first > 0 {
+            m_norm(&w[c * n..(c + 1) * n], mass)
+        } else {
+            norm_in[c]
+        };
     }
     for pass in 0..2 {
         if pass == 1 {
@@ -243,14 +300,11 @@ fn orthonormalize<T: Scalar<Real = f64>>(
             w[c * n..(c + 1) * n].fill(T::ZERO);
             continue;
         }
-        let before = norm0[c];
+        let before = norm_in[c];
         // Against the earlier columns of this block, twice.
         for _pass in 0..2 {
             for c2 in 0..c {
-                let mut dot = T::ZERO;
-                for i in 0..n {
-                    dot += w[c2 * n + i].conj() * w[c * n + i].scale(mass[i]);
-                }
+                let dot = m_dot(&w[c2 * n..(c2 + 1) * n], &w[c * n..(c + 1) * n], mass);
                 r[c2 * b + c] += dot.re();
                 let (lo, hi) = w.split_at_mut(c * n);
                 let src = &lo[c2 * n..(c2 + 1) * n];
@@ -291,10 +345,7 @@ fn orthonormalize<T: Scalar<Real = f64>>(
                     subtract(defl, n, nd, h, 1, wc);
                 }
                 for c2 in 0..c {
-                    let mut dot = T::ZERO;
-                    for i in 0..n {
-                        dot += lo[c2 * n + i].conj() * wc[i].scale(mass[i]);
-                    }
+                    let dot = m_dot(&lo[c2 * n..(c2 + 1) * n], wc, mass);
                     for i in 0..n {
                         wc[i] -= lo[c2 * n + i] * dot;
                     }
@@ -393,7 +444,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     let (e, rr) = split(rr, m);
     let (res, rr) = split(rr, m);
     let (order, rr) = split(rr, m);
-    let (r, rr) = split(rr, b * b + b);
+    let (r, rr) = split(rr, b * b + 2 * b);
     let (gw, _) = split(rr, gemm_req());
 
     let mut rng = SplitMix(params.seed);

@@ -61,16 +61,17 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
     // Unit M-norm columns, so that G is close to the identity.
     for c in 0..k {
         let col = &mut y[c * n..(c + 1) * n];
-        let s: f64 = col.iter().zip(mass).map(|(v, &m)| v.abs2() * m).sum();
+        let s = super::lanczos::m_norm(col, mass);
         if s.is_nan() || s <= 0.0 || s.is_infinite() {
             return Err(Error::NonFiniteResult {
                 what: "refinement step",
             });
         }
-        let inv = 1.0 / libm::sqrt(s);
+        let inv = 1.0 / s;
         col.iter_mut().for_each(|v| *v = v.scale(inv));
     }
-    // G and B by column blocks: M·Y and A·Y are never held whole.
+    // The upper triangles of G and B by column blocks (rows up to the block's last
+    // column; both are symmetric): M·Y and A·Y are never held whole.
     let cb = COLUMN_BLOCK.min(k);
     let mut my = alloc::vec![T::ZERO; n * cb];
     let mut ay = alloc::vec![T::ZERO; n * cb];
@@ -93,17 +94,23 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
                 ayc[i] += yc[i].scale(eps);
             }
         }
-        gram(&y, &my, n, k, w, &mut g[c0..], k, &mut h, &mut work)?;
-        gram(&y, &ay, n, k, w, &mut bm[c0..], k, &mut h, &mut work)?;
+        let rows = c0 + w;
+        gram(&y, &my, n, rows, w, &mut g[c0..], k, &mut h, &mut work)?;
+        gram(&y, &ay, n, rows, w, &mut bm[c0..], k, &mut h, &mut work)?;
         c0 += w;
     }
     drop((my, ay));
+    // Mirror the upper triangles (the diagonal blocks were computed whole: average them).
     for i in 0..k {
         for j in 0..i {
-            let (s, t) = (
-                0.5 * (g[i * k + j] + g[j * k + i]),
-                0.5 * (bm[i * k + j] + bm[j * k + i]),
-            );
+            let (s, t) = if i / cb == j / cb {
+                (
+                    0.5 * (g[i * k + j] + g[j * k + i]),
+                    0.5 * (bm[i * k + j] + bm[j * k + i]),
+                )
+            } else {
+                (g[j * k + i], bm[j * k + i])
+            };
             g[i * k + j] = s;
             g[j * k + i] = s;
             bm[i * k + j] = t;
