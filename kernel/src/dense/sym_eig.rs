@@ -123,10 +123,12 @@ fn tred2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) {
             for j in 0..i {
                 f = d[j];
                 v[at(j, i, n)] = f;
-                g = e[j] + v[at(j, j, n)] * f;
-                for k in j + 1..i {
-                    g += v[at(k, j, n)] * d[k];
-                    e[k] += v[at(k, j, n)] * f;
+                // Column j of the (lower) active block, rows j+1..i: a dot product with
+                // d and an axpy into e.
+                let col = &v[at(j + 1, j, n)..at(i, j, n)];
+                g = e[j] + v[at(j, j, n)] * f + dot(col, &d[j + 1..i]);
+                for (ek, &vk) in e[j + 1..i].iter_mut().zip(col) {
+                    *ek += vk * f;
                 }
                 e[j] = g;
             }
@@ -159,13 +161,13 @@ fn tred2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) {
             for k in 0..=i {
                 d[k] = v[at(k, i + 1, n)] / h;
             }
+            let (left, right) = v.split_at_mut(at(0, i + 1, n));
+            let u = &right[..=i];
             for j in 0..=i {
-                let mut g = 0.0;
-                for k in 0..=i {
-                    g += v[at(k, i + 1, n)] * v[at(k, j, n)];
-                }
-                for k in 0..=i {
-                    v[at(k, j, n)] -= g * d[k];
+                let cj = &mut left[at(0, j, n)..at(0, j, n) + i + 1];
+                let g = dot(u, cj);
+                for (x, &dk) in cj.iter_mut().zip(&d[..=i]) {
+                    *x -= g * dk;
                 }
             }
         }
@@ -179,6 +181,25 @@ fn tred2(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) {
     }
     v[at(n - 1, n - 1, n)] = 1.0;
     e[0] = 0.0;
+}
+
+/// `Σ a_k b_k` in eight interleaved partial sums (independent chains, so the loop
+/// vectorises and is not bound by the latency of one addition chain), a fixed order.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let len = a.len().min(b.len());
+    let body = len - len % 8;
+    let mut acc = [0.0f64; 8];
+    for (x, y) in a[..body].chunks_exact(8).zip(b[..body].chunks_exact(8)) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    for k in body..len {
+        s += a[k] * b[k];
+    }
+    s
 }
 
 #[inline(always)]
