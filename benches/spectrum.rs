@@ -65,13 +65,23 @@ fn main() {
     );
     let mut sp = SpectrumParams::diffusionnet(k);
     sp.lanczos.block = block;
-    let t = Instant::now();
-    let e = generalized_smallest(l, &ops.mass, &sp).unwrap();
-    let dt = t.elapsed().as_secs_f64();
+    // Best of three, one and two threads interleaved (the machine's speed drifts).
+    let mut best = [f64::INFINITY; 2];
+    let mut last = None;
+    for _ in 0..3 {
+        for (slot, threads) in [1usize, 2].into_iter().enumerate() {
+            let p = SpectrumParams { threads, ..sp };
+            let t = Instant::now();
+            let e = generalized_smallest(l, &ops.mass, &p).unwrap();
+            best[slot] = best[slot].min(t.elapsed().as_secs_f64());
+            last = Some(e);
+        }
+    }
+    let e = last.unwrap();
     let (res, orth) = accuracy(l, 1e-8, &ops.mass, &e);
     println!(
-        "{k} real pairs     {dt:.4} s (restarts {}, residual {res:.1e}, orthonormality {orth:.1e})",
-        e.restarts
+        "{k} real pairs     {:.4} s on 1 thread, {:.4} s on 2 (best of 3; restarts {}, residual {res:.1e}, orthonormality {orth:.1e})",
+        best[0], best[1], e.restarts
     );
     let t = Instant::now();
     let c = generalized_smallest(

@@ -41,6 +41,7 @@ pub mod io;
 pub mod mesh;
 mod multiversion;
 pub mod nn;
+mod par;
 pub mod precompute;
 pub mod scalar;
 pub mod sparse;

@@ -15,6 +15,8 @@ pub trait Scalar:
     + Default
     + Debug
     + PartialEq
+    + Send
+    + Sync
     + 'static
     + Add<Output = Self>
     + Sub<Output = Self>

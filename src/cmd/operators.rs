@@ -92,7 +92,12 @@ pub fn precompute_npz(
     let slow = n > 4_000;
     // The two spectra are independent: on two threads the connection Laplacian's (the
     // smaller job) is hidden behind the Laplacian's.
-    let pk = (k > 0).then(|| SpectrumParams::diffusionnet(k.min(n)));
+    // The Laplacian's refinement step comes after the connection Laplacian is done, so it
+    // may use both threads.
+    let pk = (k > 0).then(|| SpectrumParams {
+        threads: 2,
+        ..SpectrumParams::diffusionnet(k.min(n))
+    });
     let pq = (kq > 0).then(|| SpectrumParams::connection(kq.min(n)));
     let (real, complex) = std::thread::scope(|sc| {
         let complex = pq.as_ref().map(|p| {

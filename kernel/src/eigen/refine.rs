@@ -15,7 +15,7 @@
 //! eigenvalues the subspace holds (Saad, *Numerical Methods for Large Eigenvalue
 //! Problems*, §5.1 and §4.3). Real scalars only (the small eigenproblem is real).
 
-use super::kernels::{combine_gemm, gram, CHUNK};
+use super::kernels::{combine_gemm, gram};
 use super::LinOp;
 use crate::dense::{cholesky, gemm_req, sym_eig};
 use crate::error::{Error, Result};
@@ -28,13 +28,17 @@ const COLUMN_BLOCK: usize = 16;
 
 /// Refined `(eigenvalues ascending, column-major M-orthonormal vectors)` from the `k`
 /// column-major vectors `phi`, with `op = (A − σ₀M)⁻¹ M` and `A + eps·I` the matrix.
+/// With `threads ≥ 2` (and the `parallel` feature) the solves, the Gram matrices and the
+/// final product are shared between two threads (the same results as on one).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn refine<T: Scalar<Real = f64>>(
-    op: &dyn LinOp<T>,
+    op: &(dyn LinOp<T> + Sync),
     a: &Csr<T>,
     eps: f64,
     mass: &[f64],
     phi: &[T],
     k: usize,
+    threads: usize,
 ) -> Result<(Vec<f64>, Vec<T>)> {
     if T::COMPLEX {
         return Err(Error::InvalidParameter {
@@ -46,17 +50,34 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
     // (3 % faster in all than blocks of 4 on a 5k-vertex shape, best of 8 runs).
     let b = 8usize.min(k.max(1));
     let mut y = alloc::vec![T::ZERO; n * k];
-    let mut opw = alloc::vec![T::ZERO; op.work_len(b)];
-    let mut c0 = 0;
-    while c0 < k {
-        let bb = b.min(k - c0);
-        op.apply(
-            &phi[c0 * n..(c0 + bb) * n],
-            &mut y[c0 * n..(c0 + bb) * n],
-            bb,
-            &mut opw,
-        )?;
-        c0 += bb;
+    // Y = OP Φ, the columns split between the threads at a multiple of the block.
+    let half = if threads >= 2 {
+        ((k / 2).div_ceil(b) * b).min(k)
+    } else {
+        k
+    };
+    let solve = |src: &[T], dst: &mut [T], cols: usize| -> Result<()> {
+        let mut opw = alloc::vec![T::ZERO; op.work_len(b)];
+        let mut c0 = 0;
+        while c0 < cols {
+            let bb = b.min(cols - c0);
+            op.apply(
+                &src[c0 * n..(c0 + bb) * n],
+                &mut dst[c0 * n..(c0 + bb) * n],
+                bb,
+                &mut opw,
+            )?;
+            c0 += bb;
+        }
+        Ok(())
+    };
+    {
+        let (y0, y1) = y.split_at_mut(half * n);
+        let (p0, p1) = phi[..n * k].split_at(half * n);
+        let (r0, r1) =
+            crate::par::join(threads, || solve(p0, y0, half), || solve(p1, y1, k - half));
+        r0?;
+        r1?;
     }
     // Unit M-norm columns, so that G is close to the identity.
     for c in 0..k {
@@ -71,35 +92,49 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
         col.iter_mut().for_each(|v| *v = v.scale(inv));
     }
     // The upper triangles of G and B by column blocks (rows up to the block's last
-    // column; both are symmetric): M·Y and A·Y are never held whole.
+    // column; both are symmetric): M·Y and A·Y are never held whole. With two threads,
+    // each takes every other block into its own pair of matrices, summed afterwards.
     let cb = COLUMN_BLOCK.min(k);
-    let mut my = alloc::vec![T::ZERO; n * cb];
-    let mut ay = alloc::vec![T::ZERO; n * cb];
-    let mut work = alloc::vec![0.0; gemm_req()];
-    let mut h = alloc::vec![T::ZERO; 0];
-    let mut g = alloc::vec![0.0; k * k];
-    let mut bm = alloc::vec![0.0; k * k];
-    let mut c0 = 0;
-    while c0 < k {
-        let w = cb.min(k - c0);
-        for c in 0..w {
-            let yc = &y[(c0 + c) * n..(c0 + c + 1) * n];
-            let myc = &mut my[c * n..(c + 1) * n];
-            for i in 0..n {
-                myc[i] = yc[i].scale(mass[i]);
+    let stride = if threads >= 2 { 2 } else { 1 };
+    let y_ref = &y;
+    let part = |first: usize| -> Result<(Vec<f64>, Vec<f64>)> {
+        let mut my = alloc::vec![T::ZERO; n * cb];
+        let mut ay = alloc::vec![T::ZERO; n * cb];
+        let mut work = alloc::vec![0.0; gemm_req()];
+        let mut h = alloc::vec![T::ZERO; 0];
+        let mut g = alloc::vec![0.0; k * k];
+        let mut bm = alloc::vec![0.0; k * k];
+        let mut c0 = first * cb;
+        while c0 < k {
+            let w = cb.min(k - c0);
+            for c in 0..w {
+                let yc = &y_ref[(c0 + c) * n..(c0 + c + 1) * n];
+                let myc = &mut my[c * n..(c + 1) * n];
+                for i in 0..n {
+                    myc[i] = yc[i].scale(mass[i]);
+                }
+                let ayc = &mut ay[c * n..(c + 1) * n];
+                a.mul_vec(yc, ayc)?;
+                for i in 0..n {
+                    ayc[i] += yc[i].scale(eps);
+                }
             }
-            let ayc = &mut ay[c * n..(c + 1) * n];
-            a.mul_vec(yc, ayc)?;
-            for i in 0..n {
-                ayc[i] += yc[i].scale(eps);
-            }
+            let rows = c0 + w;
+            gram(y_ref, &my, n, rows, w, &mut g[c0..], k, &mut h, &mut work)?;
+            gram(y_ref, &ay, n, rows, w, &mut bm[c0..], k, &mut h, &mut work)?;
+            c0 += stride * cb;
         }
-        let rows = c0 + w;
-        gram(&y, &my, n, rows, w, &mut g[c0..], k, &mut h, &mut work)?;
-        gram(&y, &ay, n, rows, w, &mut bm[c0..], k, &mut h, &mut work)?;
-        c0 += w;
-    }
-    drop((my, ay));
+        Ok((g, bm))
+    };
+    let (mut g, mut bm) = if stride == 2 {
+        let (r0, r1) = crate::par::join(threads, || part(0), || part(1));
+        let ((mut g, mut bm), (g1, b1)) = (r0?, r1?);
+        g.iter_mut().zip(&g1).for_each(|(x, y)| *x += y);
+        bm.iter_mut().zip(&b1).for_each(|(x, y)| *x += y);
+        (g, bm)
+    } else {
+        part(0)?
+    };
     // Mirror the upper triangles (the diagonal blocks were computed whole: average them).
     for i in 0..k {
         for j in 0..i {
@@ -160,11 +195,8 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
         }
     }
     let mut out = alloc::vec![T::ZERO; n * k];
-    let mut r0 = 0;
-    while r0 < n {
-        let r1 = (r0 + CHUNK).min(n);
-        combine_gemm(&y, n, k, &zt, k, &mut out[r0..], n, r0, r1, &mut work)?;
-        r0 = r1;
-    }
+    // One product over all rows (two workspaces: the GEMM splits it between two threads).
+    let mut work = alloc::vec![0.0; gemm_req() * threads.clamp(1, 2)];
+    combine_gemm(&y, n, k, &zt, k, &mut out, n, 0, n, &mut work)?;
     Ok((mu, out))
 }

@@ -66,6 +66,9 @@ pub struct SpectrumParams {
     pub interior_shift: bool,
     /// Lanczos settings.
     pub lanczos: LanczosParams,
+    /// Threads the solver may use (1: the caller's only; 2 shares the Rayleigh–Ritz
+    /// refinement and the residual checks between two, with the `parallel` feature).
+    pub threads: usize,
 }
 
 impl SpectrumParams {
@@ -83,6 +86,7 @@ impl SpectrumParams {
                 block: 4,
                 ..LanczosParams::default()
             },
+            threads: 1,
         }
     }
     /// DUO-FM's connection-Laplacian spectrum: `eigsh(Lconn, k, M_vor, sigma=0)`, i.e. the
@@ -98,6 +102,7 @@ impl SpectrumParams {
             nearest_zero: true,
             interior_shift: false,
             lanczos: LanczosParams::default(),
+            threads: 1,
         }
     }
 }
@@ -252,7 +257,7 @@ fn solve_once<T: Scalar<Real = f64>>(
     // The Lanczos residual is an estimate; check the true residuals of the original
     // problem, and if any misses the bound, solve again with a larger basis and a tighter
     // tolerance.
-    if max_residual(a, eps, mass, &values, &vecs) <= VERIFY_TOL {
+    if max_residual(a, eps, mass, &values, &vecs, p.threads) <= VERIFY_TOL {
         return Ok((values, vecs, r));
     }
     let mut lp = p.lanczos;
@@ -323,11 +328,11 @@ fn solve_split<T: Scalar<Real = f64>>(
     lp.tol = lp.tol.max(SPLIT_TOL);
     let (_theta, vecs, r) = run_lanczos(&op, mass, k, &lp, &[])?;
     drop(op);
-    let (mut values, mut vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k)?;
+    let (mut values, mut vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k, p.threads)?;
     // One step nearly always suffices; a second one costs far less than the fallback
     // (pyFM's lion: 1.1e-9 after one step, 7.5e-11 after two).
     let mut steps = 1;
-    while max_residual(a, eps, mass, &values, &vecs) > VERIFY_TOL {
+    while max_residual(a, eps, mass, &values, &vecs, p.threads) > VERIFY_TOL {
         if steps == REFINE_STEPS {
             return Err(Error::NoConvergence {
                 wanted: k,
@@ -335,7 +340,7 @@ fn solve_split<T: Scalar<Real = f64>>(
                 iterations: r,
             });
         }
-        (values, vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k)?;
+        (values, vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k, p.threads)?;
         steps += 1;
     }
     Ok((values, vecs, r))
@@ -344,13 +349,15 @@ fn solve_split<T: Scalar<Real = f64>>(
 /// Residual bound the computed pairs are checked against (see [`accuracy`]'s measure).
 const VERIFY_TOL: f64 = 1e-9;
 
-/// Largest residual of column-major pairs, measured as [`accuracy`] does.
+/// Largest residual of column-major pairs, measured as [`accuracy`] does (the columns
+/// split between two threads when `threads ≥ 2`).
 fn max_residual<T: Scalar<Real = f64>>(
     a: &Csr<T>,
     eps: f64,
     mass: &[f64],
     values: &[f64],
     vecs: &[T],
+    threads: usize,
 ) -> f64 {
     let n = mass.len();
     let lmax = values.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
@@ -358,23 +365,34 @@ fn max_residual<T: Scalar<Real = f64>>(
         .map(|i| libm::fabs(a.get(i, i).map(|x| x.re()).unwrap_or(0.0) + eps) / mass[i])
         .fold(0.0f64, f64::max);
     let floor = (1e-3 * lmax).max(1e-6 * rho).max(1e-300);
-    let mut y = alloc::vec![T::ZERO; n];
-    let mut worst = 0.0f64;
-    for (j, &lam) in values.iter().enumerate() {
-        let x = &vecs[j * n..(j + 1) * n];
-        if a.mul_vec(x, &mut y).is_err() {
-            return f64::INFINITY;
+    let worst_of = |cols: core::ops::Range<usize>| -> f64 {
+        let mut y = alloc::vec![T::ZERO; n];
+        let mut worst = 0.0f64;
+        for j in cols {
+            let lam = values[j];
+            let x = &vecs[j * n..(j + 1) * n];
+            if a.mul_vec(x, &mut y).is_err() {
+                return f64::INFINITY;
+            }
+            let (mut r2, mut b2) = ([0.0f64; 4], [0.0f64; 4]);
+            for i in 0..n {
+                let mx = x[i].scale(mass[i]);
+                r2[i % 4] += (y[i] + x[i].scale(eps) - mx.scale(lam)).abs2();
+                b2[i % 4] += mx.abs2();
+            }
+            let (r2, b2) = (
+                (r2[0] + r2[1]) + (r2[2] + r2[3]),
+                (b2[0] + b2[1]) + (b2[2] + b2[3]),
+            );
+            let res = libm::sqrt(r2 / b2.max(1e-300)) / libm::fabs(lam).max(floor);
+            worst = worst.max(if res.is_nan() { f64::INFINITY } else { res });
         }
-        let (mut r2, mut b2) = (0.0, 0.0);
-        for i in 0..n {
-            let mx = x[i].scale(mass[i]);
-            r2 += (y[i] + x[i].scale(eps) - mx.scale(lam)).abs2();
-            b2 += mx.abs2();
-        }
-        let res = libm::sqrt(r2 / b2.max(1e-300)) / libm::fabs(lam).max(floor);
-        worst = worst.max(if res.is_nan() { f64::INFINITY } else { res });
-    }
-    worst
+        worst
+    };
+    let k = values.len();
+    let half = if threads >= 2 { k / 2 } else { k };
+    let (w0, w1) = crate::par::join(threads, || worst_of(0..half), || worst_of(half..k));
+    w0.max(w1)
 }
 
 /// Checks with Sylvester's inertia that no eigenvalue below the largest one found was

@@ -318,7 +318,13 @@ fn interior_shift_matches_dense_and_the_shift_below() {
             d[j]
         );
     }
-    assert!(max_residual(&l, eps, &m, &values, &vecs) <= VERIFY_TOL);
+    assert!(max_residual(&l, eps, &m, &values, &vecs, 1) <= VERIFY_TOL);
+    // Two threads (with the `parallel` feature) split the work, not the arithmetic: the
+    // same bits.
+    let p2 = SpectrumParams { threads: 2, ..p };
+    let (values2, vecs2, _) = solve_split(&sym, &l, &m, k, eps, &op0, scale, &p2).unwrap();
+    assert_eq!(values, values2);
+    assert_eq!(vecs, vecs2);
     for i in 0..k {
         for j in 0..=i {
             let g: f64 = (0..n)
