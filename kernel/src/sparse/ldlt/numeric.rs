@@ -106,9 +106,18 @@ impl<T: Scalar> Ldlt<T> {
                 y[i] = T::ZERO;
                 let start = sym.col_ptr[i];
                 let end = start + lnz[i];
-                for p in start..end {
-                    let r = self.row_idx[p];
-                    y[r] -= self.values[p] * yi;
+                let ys = &mut y[..n];
+                for (&r, &l) in self.row_idx[start..end]
+                    .iter()
+                    .zip(&self.values[start..end])
+                {
+                    debug_assert!(r < n);
+                    // SAFETY: the entries `start..end` of column `i` were stored by this
+                    // call for rows `k' < k < n` (`lnz` restarts at 0), and `ys` has `n`
+                    // elements. (The bounds check cost ~15 % of this, the factorisation's
+                    // hot loop.)
+                    let yr = unsafe { ys.get_unchecked_mut(r) };
+                    *yr -= l * yi;
                 }
                 let l_ki = (yi.scale(T::Real::ONE / self.d[i])).conj();
                 dk -= (l_ki * yi).re();

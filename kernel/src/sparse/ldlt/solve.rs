@@ -93,12 +93,20 @@ impl<T: Scalar> Ldlt<T> {
         let cp = &self.sym.col_ptr;
         let (z, _) = z.as_chunks_mut::<B>();
         let n = z.len();
+        // Every stored row index is below `n` (written by the factorisation for rows
+        // `k < n`, and `z` holds `n` rows: checked by the caller), so the hot loops index
+        // `z` unchecked.
+        debug_assert!(self.row_idx.iter().all(|&r| r < n));
         // Forward: L z = x.
         for i in 0..n {
             let zi = z[i];
-            for p in cp[i]..cp[i + 1] {
-                let l = self.values[p];
-                let zr = &mut z[self.row_idx[p]];
+            let (rows, vals) = (
+                &self.row_idx[cp[i]..cp[i + 1]],
+                &self.values[cp[i]..cp[i + 1]],
+            );
+            for (&r, &l) in rows.iter().zip(vals) {
+                // SAFETY: r < n = z.len() (see above).
+                let zr = unsafe { z.get_unchecked_mut(r) };
                 for c in 0..B {
                     zr[c] -= l * zi[c];
                 }
@@ -114,9 +122,14 @@ impl<T: Scalar> Ldlt<T> {
         // Backward: Lᴴ x = z.
         for i in (0..n).rev() {
             let mut zi = z[i];
-            for p in cp[i]..cp[i + 1] {
-                let l = self.values[p].conj();
-                let zr = z[self.row_idx[p]];
+            let (rows, vals) = (
+                &self.row_idx[cp[i]..cp[i + 1]],
+                &self.values[cp[i]..cp[i + 1]],
+            );
+            for (&r, &l) in rows.iter().zip(vals) {
+                let l = l.conj();
+                // SAFETY: r < n = z.len() (see above).
+                let zr = unsafe { *z.get_unchecked(r) };
                 for c in 0..B {
                     zi[c] -= l * zr[c];
                 }
