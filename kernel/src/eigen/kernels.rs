@@ -157,6 +157,10 @@ multiversion! {
 
 /// The two inner loops of the explicit real-`f64` kernels, one implementation per
 /// instruction set; [`project_blocks`] and [`subtract_blocks`] drive them.
+#[cfg(any(
+    all(feature = "std", target_arch = "x86_64"),
+    all(target_arch = "wasm32", target_feature = "simd128")
+))]
 trait Dot4Axpy4 {
     /// `out[c] = Σ_r a[r]·x_c[r]` for the first `nx` of up to 4 vectors `x_c` of length
     /// `len`.
