@@ -4,6 +4,7 @@
 
 mod cache;
 mod cmd;
+mod heap;
 mod load;
 mod npz_out;
 mod pipeline;
@@ -199,6 +200,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    heap::tune();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info { mesh, json } => cmd::info(&mesh, json),
