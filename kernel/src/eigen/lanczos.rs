@@ -8,10 +8,10 @@
 //! Every new block is orthogonalised (classical Gram–Schmidt) first against the newest two
 //! blocks, where a Lanczos step's coupling lies, then against the whole basis, and a
 //! second time against the whole basis when the first global pass removed more than
-//! `1 − 1/√2` of a column's norm (the DGKS criterion; "twice is enough"). `T`'s columns are
-//! the coefficients found, so `T` is exactly the projected matrix whatever its structure. At a restart the `l` Ritz vectors of largest
-//! Ritz value are kept (`V ← V S_l`, `T ← diag(θ_l)`) and the residual block continues the
-//! basis. A Ritz pair `(θ_i, V s_i)` has residual norm `‖R s_i^{last}‖`; it is converged
+//! `1 − 1/√2` of a column's norm (the DGKS criterion; "twice is enough"). `T`'s columns
+//! are the coefficients found, so `T` is exactly the projected matrix whatever its
+//! structure. At a restart the `l` Ritz vectors of largest Ritz value are kept
+//! (`V ← V S_l`, `T ← diag(θ_l)`) and the residual block continues the basis. A Ritz pair `(θ_i, V s_i)` has residual norm `‖R s_i^{last}‖`; it is converged
 //! when that is at most `tol·|θ_i|`.
 //!
 //! All memory is caller-provided: [`lanczos_req`] says how much, and
