@@ -362,7 +362,13 @@ async function mainChecks() {
   // ---------- 5b. progress and cancellation ----------
   if (fs.existsSync(fa) && fs.existsSync(fb)) {
     await page.click('#match');
-    await page.waitForFunction(() => /eigenpairs/.test(document.getElementById('stage').textContent), null, { timeout: 30000 });
+    // Interval polling (not requestAnimationFrame, which a headless page may not run after
+    // a download) for any stage of the running match; on a timeout, say what the page shows.
+    await page.waitForFunction(() => /eigenpairs|network/.test(document.getElementById('stage').textContent),
+      null, { timeout: 30000, polling: 50 }).catch(async (e) => {
+      const seen = await page.evaluate(() => [document.getElementById('stage').textContent, document.body.dataset.state]);
+      throw new Error(`${e.message} (stage "${seen[0]}", state ${seen[1]})`);
+    });
     const prog = await page.evaluate(() => [document.getElementById('stage').textContent, document.getElementById('progress').value]);
     await page.click('#cancel');
     s = await waitState(page, ['ready', 'done', 'error'], 30000);
