@@ -118,7 +118,8 @@ fn run_side(net: &DiffusionNet<f32>, s: &TrainShape, mode: Mode, side: &mut Side
     side.out64.clear();
     side.out64.extend(side.out.iter().map(|&v| v as f64));
     side.work.resize(crate::dense::gemm_req(), 0.0);
-    side.proj = s.pair.project(&side.out64, c_out, &mut side.work)?;
+    s.pair
+        .project(&side.out64, c_out, &mut side.proj, &mut side.work)?;
     Ok(())
 }
 

@@ -143,21 +143,21 @@ impl PairShape {
         self.k + 2 * self.kq
     }
 
-    /// `Pᵀ F` (`(k + 2k_Q) × d`): `A = Φᵀ M F` in the first `k` rows, then `Re(S F)` and
-    /// `Im(S F)`. `f` is `n × d`; `work` holds [`gemm_req`] reals (twice that lets the
-    /// product use two threads with the `parallel` feature).
-    pub fn project(&self, f: &[f64], d: usize, work: &mut [f64]) -> Result<Vec<f64>> {
+    /// `Pᵀ F` (`(k + 2k_Q) × d`) into `out` (resized to that): `A = Φᵀ M F` in the first `k`
+    /// rows, then `Re(S F)` and `Im(S F)`. `f` is `n × d`; `work` holds [`gemm_req`] reals
+    /// (twice that lets the product use two threads with the `parallel` feature). A reused
+    /// `out` is not reallocated.
+    pub fn project(&self, f: &[f64], d: usize, out: &mut Vec<f64>, work: &mut [f64]) -> Result<()> {
         let w = self.width();
-        let mut out = vec![0.0; w * d];
+        out.resize(w * d, 0.0);
         gemm(
             1.0,
             MatRef::row_major(&self.basis, self.n, w)?.t(),
             MatRef::row_major(f, self.n, d)?,
             0.0,
-            MatMut::row_major(&mut out, w, d)?,
+            MatMut::row_major(out, w, d)?,
             work,
-        )?;
-        Ok(out)
+        )
     }
 
     /// `G_F = M Φ G_A + Re(Sᴴ G_{A_Q})` from `g = [G_A; Re G_{A_Q}; Im G_{A_Q}]`
@@ -239,8 +239,9 @@ pub fn pair_loss_with(
             got: f1.len(),
         });
     }
-    let pa = s1.project(f1, d, work)?;
-    let pb = s2.project(f2, d, work)?;
+    let (mut pa, mut pb) = (Vec::new(), Vec::new());
+    s1.project(f1, d, &mut pa, work)?;
+    s2.project(f2, d, &mut pb, work)?;
     let with_grads = grads.is_some();
     let (out, cg) = pair_loss_projected(s1, s2, &pa, &pb, d, p, with_grads)?;
     if let (Some((grad_f1, grad_f2)), Some(cg)) = (grads, cg) {
