@@ -117,6 +117,9 @@ enum Command {
         /// Weight of the complex-map orthogonality loss ‖QQᴴ − I‖² (0: no orientation term).
         #[arg(long, default_value_t = 1.0)]
         w_q: f64,
+        /// Weight of the optional bijectivity loss ‖C₁₂C₂₁ − I‖² (0: off, as in DUO-FM).
+        #[arg(long, default_value_t = 0.0)]
+        w_bij: f64,
         /// Start from these weights instead of a fresh initialisation.
         #[arg(long)]
         init: Option<PathBuf>,
@@ -276,6 +279,7 @@ fn main() -> ExitCode {
             lr,
             w_c,
             w_q,
+            w_bij,
             init,
             snapshot_every,
             clip_grad,
@@ -291,6 +295,7 @@ fn main() -> ExitCode {
             lr,
             w_c,
             w_q,
+            w_bij,
             init,
             snapshot_every: snapshot_every.map(|v| v as usize),
             clip_grad,

@@ -35,6 +35,7 @@ pub struct TrainArgs {
     pub lr: f64,
     pub w_c: f64,
     pub w_q: f64,
+    pub w_bij: f64,
     pub init: Option<PathBuf>,
     pub snapshot_every: Option<usize>,
     pub clip_grad: Option<f64>,
@@ -280,6 +281,7 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
     let fmap = FmapParams {
         w_c: args.w_c,
         w_q: args.w_q,
+        w_bij: args.w_bij,
         ..FmapParams::default()
     };
     let cache = args

@@ -3,8 +3,12 @@
 //! ```text
 //! A = Φ₁[:, :k]ᵀ M₁ F₁,  B = Φ₂[:, :k]ᵀ M₂ F₂,  C = solve(A, B, D(λ₁, λ₂), λ)     (k × k)
 //! A_Q = S₁ F₁,          B_Q = S₂ F₂,          Q = solve(A_Q, B_Q, D(ν₁, ν₂), λ)  (k_Q × k_Q)
-//! L = w_C ‖C Cᵀ − I‖² + w_Q ‖Q Qᴴ − I‖²
+//! L = w_C ‖C Cᵀ − I‖² + w_Q ‖Q Qᴴ − I‖² [+ w_bij ‖C C₂₁ − I‖²]
 //! ```
+//! The optional bijectivity term (off by default, not in DUO-FM; the unsupervised loss of
+//! Roufosse, Sharma & Ovsjanikov 2019 and of Deep Shells/ULRSSM) also solves the map the
+//! other way, `C₂₁ = solve(B, A, D(λ₂, λ₁), λ)`, and asks the round trip to be the
+//! identity: with `E = C C₂₁ − I`, `∂/∂C = 2 E C₂₁ᵀ` and `∂/∂C₂₁ = 2 Cᵀ E`.
 //! The backward pass runs the chain in reverse: `G_F₁ = M₁ Φ₁ G_A + Re(S₁ᴴ G_{A_Q})` and the
 //! same for shape 2. Everything here is `f64`/complex128 (the maps are small).
 //!
@@ -38,6 +42,8 @@ pub struct FmapParams {
     pub w_c: f64,
     /// Weight of `‖QQᴴ − I‖²` (1).
     pub w_q: f64,
+    /// Weight of the bijectivity term `‖C C₂₁ − I‖²` (0: off, as in DUO-FM).
+    pub w_bij: f64,
 }
 
 impl Default for FmapParams {
@@ -49,6 +55,7 @@ impl Default for FmapParams {
             gamma: 0.5,
             w_c: 1.0,
             w_q: 1.0,
+            w_bij: 0.0,
         }
     }
 }
@@ -195,7 +202,9 @@ pub struct PairOutput {
     pub loss_c: f64,
     /// `‖QQᴴ − I‖²`.
     pub loss_q: f64,
-    /// `w_C loss_c + w_Q loss_q`.
+    /// `‖C C₂₁ − I‖²` (0 unless `w_bij ≠ 0`).
+    pub loss_bij: f64,
+    /// `w_C loss_c + w_Q loss_q + w_bij loss_bij`.
     pub loss: f64,
 }
 
@@ -310,6 +319,15 @@ pub fn pair_loss_projected(
     let mask = resolvent_mask(&s1.evals, &s2.evals, p.gamma)?;
     let cs = RegularizedSolve::forward(a, b, k, k, d, &mask, p.lambda)?;
     let (loss_c, gc) = orthogonality(&cs.x, k);
+    let mut bij = None;
+    let mut loss_bij = 0.0;
+    if p.w_bij != 0.0 {
+        let mask21 = resolvent_mask(&s2.evals, &s1.evals, p.gamma)?;
+        let c21 = RegularizedSolve::forward(b, a, k, k, d, &mask21, p.lambda)?;
+        let (l, g12, g21) = round_trip(&cs.x, &c21.x, k);
+        loss_bij = l;
+        bij = Some((c21, g12, g21));
+    }
     let use_q = kq > 0 && p.w_q != 0.0;
     let (mut q, mut loss_q) = (Vec::new(), 0.0);
     let mut q_parts = None;
@@ -329,7 +347,7 @@ pub fn pair_loss_projected(
         q = qs.x.clone();
         q_parts = Some((aq, bq, qs, gq));
     }
-    let loss = p.w_c * loss_c + p.w_q * loss_q;
+    let loss = p.w_c * loss_c + p.w_q * loss_q + p.w_bij * loss_bij;
     if !loss.is_finite() {
         return Err(Error::NonFiniteResult {
             what: "functional-map loss",
@@ -337,8 +355,24 @@ pub fn pair_loss_projected(
     }
     let mut cg = None;
     if with_grads {
-        let gc: Vec<f64> = gc.iter().map(|g| g * p.w_c).collect();
+        let mut gc: Vec<f64> = gc.iter().map(|g| g * p.w_c).collect();
+        let mut gba = None;
+        if let Some((c21, g12, g21)) = bij.as_ref() {
+            for (g, h) in gc.iter_mut().zip(g12) {
+                *g += p.w_bij * h;
+            }
+            let g21: Vec<f64> = g21.iter().map(|g| g * p.w_bij).collect();
+            gba = Some(c21.backward(b, a, d, &g21));
+        }
         let (mut ga, mut gb) = cs.backward(a, b, d, &gc);
+        if let Some((gb2, ga2)) = gba {
+            for (g, h) in ga.iter_mut().zip(&ga2) {
+                *g += h;
+            }
+            for (g, h) in gb.iter_mut().zip(&gb2) {
+                *g += h;
+            }
+        }
         if let (true, Some((aq, bq, qs, gq))) = (use_q, q_parts.as_ref()) {
             let gq: Vec<Complex64> = gq.iter().map(|g| g * p.w_q).collect();
             let (x, y) = qs.backward(aq, bq, d, &gq);
@@ -360,10 +394,41 @@ pub fn pair_loss_projected(
             q,
             loss_c,
             loss_q,
+            loss_bij,
             loss,
         },
         cg,
     ))
+}
+
+/// `‖X Y − I‖²_F` of two `k × k` maps and its gradients `2 E Yᵀ` and `2 Xᵀ E`
+/// (`E = X Y − I`).
+fn round_trip(x: &[f64], y: &[f64], k: usize) -> (f64, Vec<f64>, Vec<f64>) {
+    let mut e = vec![0.0; k * k];
+    let mut loss = 0.0;
+    for i in 0..k {
+        for j in 0..k {
+            let mut s = if i == j { -1.0 } else { 0.0 };
+            for p in 0..k {
+                s += x[i * k + p] * y[p * k + j];
+            }
+            e[i * k + j] = s;
+            loss += s * s;
+        }
+    }
+    let (mut gx, mut gy) = (vec![0.0; k * k], vec![0.0; k * k]);
+    for i in 0..k {
+        for j in 0..k {
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for p in 0..k {
+                sx += e[i * k + p] * y[j * k + p];
+                sy += x[p * k + i] * e[p * k + j];
+            }
+            gx[i * k + j] = 2.0 * sx;
+            gy[i * k + j] = 2.0 * sy;
+        }
+    }
+    (loss, gx, gy)
 }
 
 #[cfg(test)]
