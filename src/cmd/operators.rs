@@ -37,8 +37,79 @@ pub fn precompute_npz(
 ) -> Result<(Vec<u8>, String), String> {
     let t0 = Instant::now();
     let l = load(path, normalize)?;
-    let ops = ShapeOperators::compute(&l.mesh).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut stages: Vec<(&str, f64)> = vec![("read+operators", t0.elapsed().as_secs_f64())];
+    let at = |e: duofm_kernel::Error| format!("{}: {e}", path.display());
+    // The Laplacian spectrum (the longest job) needs only L and the mass: it starts on this
+    // thread as soon as they exist, while a second thread computes the other operators,
+    // the connection Laplacian's spectrum and the archive's operator arrays.
+    let (lap, mass) = ShapeOperators::laplacian_and_mass(&l.mesh).map_err(at)?;
+    let n = l.mesh.n_vertices();
+    let name = path.display();
+    // Meshes of this size take about a second or more per spectrum: say what is happening.
+    let slow = n > 4_000;
+    // The Laplacian's refinement step comes after the connection Laplacian is done, so it
+    // may use both threads.
+    let pk = (k > 0).then(|| SpectrumParams {
+        threads: 2,
+        ..SpectrumParams::diffusionnet(k.min(n))
+    });
+    let pq = (kq > 0).then(|| SpectrumParams::connection(kq.min(n)));
+    let other = || -> Result<_, String> {
+        let ops = ShapeOperators::compute_from(&l.mesh, lap.clone(), mass.clone()).map_err(at)?;
+        let t_ops = t0.elapsed().as_secs_f64();
+        let complex = pq.as_ref().map(|p| {
+            solve(
+                "connection Laplacian",
+                &ops.connection_laplacian,
+                &ops.mass_voronoi,
+                p,
+                slow,
+            )
+        });
+        let w = operator_arrays(&l, &ops)?;
+        Ok((w, t_ops, complex))
+    };
+    let (real, other) = std::thread::scope(|sc| {
+        let other = sc.spawn(other);
+        let real = pk
+            .as_ref()
+            .map(|p| solve("Laplacian", &lap, &mass, p, slow));
+        let other = other
+            .join()
+            .unwrap_or_else(|_| Err("operators: worker thread panicked".into()));
+        (real, other)
+    });
+    let (mut w, t_ops, complex) = other?;
+    let mut stages: Vec<(&str, f64)> = vec![("read+operators", t_ops)];
+    if let Some(r) = real {
+        let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
+        add_pairs(&mut w, ["evals", "evecs"], n, e)?;
+        stages.push(("spectrum", t));
+    }
+    if let Some(r) = complex {
+        let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
+        add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
+        stages.push(("connection spectrum", t));
+    }
+    let bytes = w.finish();
+    let mut detail: Vec<String> = stages
+        .iter()
+        .map(|(s, t)| format!("{s} {t:.3} s"))
+        .collect();
+    if let Some(mb) = peak_memory_mb() {
+        detail.push(format!("peak memory {mb:.0} MB"));
+    }
+    let summary = format!(
+        "{} vertices, {} faces (total {:.3} s: {})",
+        n,
+        l.mesh.n_faces(),
+        t0.elapsed().as_secs_f64(),
+        detail.join(", ")
+    );
+    Ok((bytes, summary))
+}
+
+/// The archive with the mesh and its operators (every array but the spectra).
+fn operator_arrays(l: &crate::load::Loaded, ops: &ShapeOperators) -> Result<NpzWriter, String> {
     let n = l.mesh.n_vertices();
     let mut w = NpzWriter::new();
     let flat = |v: &[[f64; 3]]| NpyData::F64(v.iter().flatten().copied().collect());
@@ -87,65 +158,7 @@ pub fn precompute_npz(
     csr(&mut w, "gradY", &ops.grad_y)?;
     csr(&mut w, "Lconn", &ops.connection_laplacian)?;
     csr(&mut w, "gradC", &ops.grad_complex)?;
-    let name = path.display();
-    // Meshes of this size take about a second or more per spectrum: say what is happening.
-    let slow = n > 4_000;
-    // The two spectra are independent: on two threads the connection Laplacian's (the
-    // smaller job) is hidden behind the Laplacian's.
-    // The Laplacian's refinement step comes after the connection Laplacian is done, so it
-    // may use both threads.
-    let pk = (k > 0).then(|| SpectrumParams {
-        threads: 2,
-        ..SpectrumParams::diffusionnet(k.min(n))
-    });
-    let pq = (kq > 0).then(|| SpectrumParams::connection(kq.min(n)));
-    let (real, complex) = std::thread::scope(|sc| {
-        let complex = pq.as_ref().map(|p| {
-            sc.spawn(|| {
-                solve(
-                    "connection Laplacian",
-                    &ops.connection_laplacian,
-                    &ops.mass_voronoi,
-                    p,
-                    slow,
-                )
-            })
-        });
-        let real = pk
-            .as_ref()
-            .map(|p| solve("Laplacian", &ops.laplacian, &ops.mass, p, slow));
-        let complex = complex.map(|h| {
-            h.join()
-                .unwrap_or_else(|_| Err("connection spectrum: worker thread panicked".into()))
-        });
-        (real, complex)
-    });
-    if let Some(r) = real {
-        let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
-        add_pairs(&mut w, ["evals", "evecs"], n, e)?;
-        stages.push(("spectrum", t));
-    }
-    if let Some(r) = complex {
-        let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
-        add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
-        stages.push(("connection spectrum", t));
-    }
-    let bytes = w.finish();
-    let mut detail: Vec<String> = stages
-        .iter()
-        .map(|(s, t)| format!("{s} {t:.3} s"))
-        .collect();
-    if let Some(mb) = peak_memory_mb() {
-        detail.push(format!("peak memory {mb:.0} MB"));
-    }
-    let summary = format!(
-        "{} vertices, {} faces (total {:.3} s: {})",
-        n,
-        l.mesh.n_faces(),
-        t0.elapsed().as_secs_f64(),
-        detail.join(", ")
-    );
-    Ok((bytes, summary))
+    Ok(w)
 }
 
 /// Peak resident memory of this process (Linux `VmHWM`), in MB.

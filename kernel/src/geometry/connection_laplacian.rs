@@ -19,10 +19,10 @@ use num_complex::Complex64;
 /// The transport `r_ij` from `i` to `j` (`None` when `ij` is not an edge).
 pub(crate) fn transport(polar: &PolarCoordinates, i: usize, j: usize) -> Option<Complex64> {
     let (tij, tji) = (polar.angle(i, j)?, polar.angle(j, i)?);
-    Some(Complex64::from_polar(
-        1.0,
-        tji + core::f64::consts::PI - tij,
-    ))
+    // libm's sin and cos (not the platform's, which the compiler may or may not merge into
+    // one `sincos` call depending on inlining): the same bits in every build.
+    let a = tji + core::f64::consts::PI - tij;
+    Some(Complex64::new(libm::cos(a), libm::sin(a)))
 }
 
 /// Builds the connection Laplacian (see the module docs).

@@ -39,11 +39,39 @@ impl ShapeOperators {
     /// [`Error::NonFiniteResult`] if any operator comes out NaN or infinite (which a mesh
     /// that went through [`crate::mesh::clean`] does not produce).
     pub fn compute(mesh: &TriMesh) -> Result<Self> {
+        let (laplacian, mass) = Self::laplacian_and_mass(mesh)?;
+        Self::compute_from(mesh, laplacian, mass)
+    }
+
+    /// The cotan Laplacian `L` and the lumped mass alone (all the Laplacian spectrum needs),
+    /// exactly as [`compute`](Self::compute) makes them, so that the spectrum can start
+    /// while the other operators are computed elsewhere ([`compute_from`](Self::compute_from)).
+    ///
+    /// Errors: as [`compute`](Self::compute), for these two operators.
+    pub fn laplacian_and_mass(mesh: &TriMesh) -> Result<(Csr<f64>, Vec<f64>)> {
         if mesh.n_faces() == 0 {
             return Err(Error::EmptyMesh);
         }
         let laplacian = cotan_laplacian(mesh, COTAN_DENOM_EPS);
         let mass = mass_lumped(mesh);
+        Ok((laplacian, mass))
+    }
+
+    /// [`compute`](Self::compute) given the `(L, mass)` of
+    /// [`laplacian_and_mass`](Self::laplacian_and_mass) for the same mesh.
+    ///
+    /// Errors: as [`compute`](Self::compute).
+    pub fn compute_from(mesh: &TriMesh, laplacian: Csr<f64>, mass: Vec<f64>) -> Result<Self> {
+        if mesh.n_faces() == 0 {
+            return Err(Error::EmptyMesh);
+        }
+        if laplacian.nrows() != mesh.n_vertices() || mass.len() != mesh.n_vertices() {
+            return Err(Error::ShapeMismatch {
+                what: "Laplacian and mass for this mesh",
+                expected: mesh.n_vertices(),
+                got: mass.len(),
+            });
+        }
         let mass_voronoi = mass_voronoi(mesh);
         let normals = vertex_normals(mesh);
         let frames = tangent_frames(&normals);
