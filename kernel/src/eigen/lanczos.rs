@@ -191,7 +191,7 @@ pub(crate) fn m_norm<T: Scalar<Real = f64>>(x: &[T], mass: &[f64]) -> f64 {
 }
 
 /// `xᴴ M y`, in four interleaved partial sums as [`m_norm`].
-fn m_dot<T: Scalar<Real = f64>>(x: &[T], y: &[T], mass: &[f64]) -> T {
+pub(crate) fn m_dot<T: Scalar<Real = f64>>(x: &[T], y: &[T], mass: &[f64]) -> T {
     let mut acc = [T::ZERO; 4];
     let len = x.len() - x.len() % 4;
     for ((xv, yv), m) in x[..len]

@@ -14,6 +14,13 @@
 //! is removed, and the Ritz step restores exact `M`-orthonormality and the best
 //! eigenvalues the subspace holds (Saad, *Numerical Methods for Large Eigenvalue
 //! Problems*, §5.1 and §4.3). Real scalars only (the small eigenproblem is real).
+//!
+//! The step can also *polish* a few pairs only: given `M`-orthonormal vectors `K` that are
+//! already accurate, `Y` is `M`-orthogonalised against `K` (twice) before the Ritz step, so
+//! the polished vectors stay orthogonal to `K` and the Ritz step needs only `span(Y)`.
+//! With an interior shift `σ` inside the wanted set, the error components that the step
+//! could amplify (eigenvalues near `σ`) are wanted directions, which `K` and `Y` span
+//! together, while the high end of the spectrum is damped by `|λ_j − σ| / |λ_e − σ|`.
 
 use super::kernels::{combine_gemm, gram};
 use super::LinOp;
@@ -27,7 +34,9 @@ use alloc::vec::Vec;
 const COLUMN_BLOCK: usize = 16;
 
 /// Refined `(eigenvalues ascending, column-major M-orthonormal vectors)` from the `k`
-/// column-major vectors `phi`, with `op = (A − σ₀M)⁻¹ M` and `A + eps·I` the matrix.
+/// column-major vectors `phi`, with `op = (A − σ₀M)⁻¹ M` and `A + eps·I` the matrix;
+/// `keep` (column-major, `M`-orthonormal, possibly empty) are vectors the refined ones are
+/// kept `M`-orthogonal to (see the module docs).
 /// With `threads ≥ 2` (and the `parallel` feature) the solves, the Gram matrices and the
 /// final product are shared between two threads (the same results as on one).
 #[allow(clippy::too_many_arguments)]
@@ -38,6 +47,7 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
     mass: &[f64],
     phi: &[T],
     k: usize,
+    keep: &[T],
     threads: usize,
 ) -> Result<(Vec<f64>, Vec<T>)> {
     if T::COMPLEX {
@@ -78,6 +88,24 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
             crate::par::join(threads, || solve(p0, y0, half), || solve(p1, y1, k - half));
         r0?;
         r1?;
+    }
+    // Out of span(keep), twice (classical Gram–Schmidt; "twice is enough").
+    if !keep.is_empty() {
+        let g = keep.len() / n.max(1);
+        let mut h = alloc::vec![T::ZERO; g];
+        for c in 0..k {
+            let col = &mut y[c * n..(c + 1) * n];
+            for _pass in 0..2 {
+                for (q, hq) in h.iter_mut().enumerate() {
+                    *hq = super::lanczos::m_dot(&keep[q * n..(q + 1) * n], col, mass);
+                }
+                for (q, &hq) in h.iter().enumerate() {
+                    for (v, &x) in col.iter_mut().zip(&keep[q * n..(q + 1) * n]) {
+                        *v -= x * hq;
+                    }
+                }
+            }
+        }
     }
     // Unit M-norm columns, so that G is close to the identity.
     for c in 0..k {

@@ -19,11 +19,15 @@
 //! - For the Laplacian's `k ≥ 32` smallest pairs an *interior* shift is tried first
 //!   (`solve_split`): `σ` near `λ_k/2`, all negative `θ` and the largest positive ones
 //!   ([`Which::Split`](super::lanczos::Which::Split)), so that both ends of the wanted set
-//!   are extremes of the spectrum of `OP`; then one Rayleigh–Ritz step with the definite
-//!   factor below the spectrum removes the rounding noise of the indefinite solves
-//!   ([`refine`](super::refine)). About 1.5× fewer operator applications and restarts; on
-//!   any failure (unstable factor, count off, residual over the bound) the shift below the
-//!   spectrum is used as before.
+//!   are extremes of the spectrum of `OP`. The Ritz pairs are kept (eigenvalues as
+//!   Rayleigh quotients) when their true residuals meet the bound; up to 8 over it
+//!   (typically the near-null vector, measured against the absolute floor) are polished by
+//!   one Ritz step with the same factor, kept orthogonal to the others; otherwise one
+//!   Rayleigh–Ritz step on all pairs with the definite factor below the spectrum removes
+//!   the rounding noise of the indefinite solves ([`refine`](super::refine)). About 1.5×
+//!   fewer operator applications and restarts, and no factorisation below the spectrum
+//!   unless that last step is needed; on any failure (unstable factor, count off, residual
+//!   over the bound, more than 30 restarts) the shift below the spectrum is used as before.
 //! - Nothing is missed: after a solve, the inertia of `A + εI − cM` just above the largest
 //!   eigenvalue found (Sylvester's law: the number of negative pivots of the LDLᴴ) must
 //!   equal the number found; missing copies of a repeated eigenvalue are computed by a
@@ -241,16 +245,16 @@ fn solve_once<T: Scalar<Real = f64>>(
     scale: f64,
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
-    let (op, neg) = factor_at(sym, a, mass, sigma0, eps)?;
-    if neg > 0 {
-        return Err(Error::NotPositiveDefinite { pivot: neg });
-    }
     if p.interior_shift && !T::COMPLEX && !p.nearest_zero && k >= 32 && mass.len() >= 4 * k {
         // Any failure of the faster path (an unstable factor, a count off, a residual
         // over the bound) falls back to the shift below the spectrum.
-        if let Ok(found) = solve_split(sym, a, mass, k, eps, &op, scale, p) {
+        if let Ok(found) = solve_split(sym, a, mass, k, eps, sigma0, scale, p) {
             return Ok(found);
         }
+    }
+    let (op, neg) = factor_at(sym, a, mass, sigma0, eps)?;
+    if neg > 0 {
+        return Err(Error::NotPositiveDefinite { pivot: neg });
     }
     let (theta, vecs, r) = run_lanczos(&op, mass, k, &p.lanczos, &[])?;
     let values: Vec<f64> = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
@@ -274,13 +278,22 @@ const REFINE_STEPS: usize = 3;
 /// Lanczos tolerance of the interior-shift path (see `solve_split`).
 const SPLIT_TOL: f64 = 1e-11;
 
+/// Restarts the interior-shift path may take before it gives up (and the caller falls back).
+const SPLIT_MAX_RESTARTS: usize = 30;
+
+/// Most pairs over the residual bound that the interior-shift path polishes on their own
+/// (more: a Rayleigh–Ritz step on all pairs with the definite factor).
+const POLISH_MAX: usize = 8;
+
 /// The `k` smallest pairs with an interior shift: `σ` near the middle of `[λ₀, λ_k]`
 /// (Weyl's estimate of `λ_k` from `scale = |tr A| / tr M`, moved by the inertia count until
 /// between a quarter and three quarters of the wanted pairs lie below it), Lanczos for all
 /// negative `θ` (the `λ < σ`, as many as the factor has negative pivots) and the largest
-/// positive ones, then a Rayleigh–Ritz step with the definite factor `op0` (at a shift
-/// below the spectrum; up to [`REFINE_STEPS`] while the residuals exceed the bound) against
-/// the rounding noise of the indefinite solves. Both ends of the wanted set are then
+/// positive ones; pairs whose true residual exceeds the bound are polished (a Ritz step on
+/// them alone with the same factor, when at most [`POLISH_MAX`]) or all pairs get a
+/// Rayleigh–Ritz step with the definite factor at `sigma0` (below the spectrum; up to
+/// [`REFINE_STEPS`] while the residuals exceed the bound) against the rounding noise of the
+/// indefinite solves. Both ends of the wanted set are then
 /// extremes of the spectrum of `OP` and the unwanted `λ > λ_k` are squeezed into
 /// `(0, θ_k)`, so far fewer applications are needed than from below the spectrum (on a
 /// 5k-vertex FAUST_r shape, `k = 128`: no restart instead of 5). Errors (and residuals over
@@ -292,7 +305,7 @@ fn solve_split<T: Scalar<Real = f64>>(
     mass: &[f64],
     k: usize,
     eps: f64,
-    op0: &ShiftInvert<T>,
+    sigma0: f64,
     scale: f64,
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
@@ -318,17 +331,63 @@ fn solve_split<T: Scalar<Real = f64>>(
         let f = (0.5 * k as f64 / (below.max(1) as f64)).clamp(0.25, 4.0);
         target *= f;
     }
-    let (op, below, _) = found.ok_or(bad)?;
+    let (op, below, sigma) = found.ok_or(bad)?;
     let mut lp = p.lanczos;
     lp.which = super::lanczos::Which::Split { below };
+    // A case this path does not suit (e.g. eigenvalues far below σ, whose θ are tiny) must
+    // not cost hundreds of restarts before the fallback.
+    lp.max_restarts = lp.max_restarts.min(SPLIT_MAX_RESTARTS);
     // The Rayleigh–Ritz step below removes what a tighter tolerance would: stopping at
     // 1e-11 saves the restarts that the indefinite solves' rounding floor otherwise costs
     // when σ lies close to an eigenvalue (20k-vertex FAUST_r: 18 restarts at 1e-13, none at
     // 1e-11, same residuals after the step).
     lp.tol = lp.tol.max(SPLIT_TOL);
-    let (_theta, vecs, r) = run_lanczos(&op, mass, k, &lp, &[])?;
+    let (theta, vecs, r) = run_lanczos(&op, mass, k, &lp, &[])?;
+    let approx: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
+    let lmax = approx.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
+    let (mut values, res) = rayleigh_residuals(a, eps, mass, &vecs, lmax, p.threads);
+    let bad: Vec<usize> = (0..k)
+        .filter(|&j| res[j].is_nan() || res[j] > VERIFY_TOL)
+        .collect();
+    if bad.is_empty() {
+        return Ok(ascending(values, vecs, n, r));
+    }
+    // A few pairs over the bound (typically the near-null vector, whose residual is
+    // measured against the absolute floor): one Ritz step on those alone, with this
+    // factor, kept orthogonal to the others.
+    if bad.len() <= POLISH_MAX {
+        let (mut good, mut rough) = (Vec::with_capacity(n * (k - bad.len())), Vec::new());
+        for j in 0..k {
+            let col = &vecs[j * n..(j + 1) * n];
+            if bad.contains(&j) {
+                rough.extend_from_slice(col);
+            } else {
+                good.extend_from_slice(col);
+            }
+        }
+        if let Ok((_, polished)) =
+            super::refine::refine(&op, a, eps, mass, &rough, bad.len(), &good, 1)
+        {
+            let (pv, pres) = rayleigh_residuals(a, eps, mass, &polished, lmax, 1);
+            if pres.iter().all(|&x| x <= VERIFY_TOL) {
+                let mut out = vecs;
+                for (q, &j) in bad.iter().enumerate() {
+                    out[j * n..(j + 1) * n].copy_from_slice(&polished[q * n..(q + 1) * n]);
+                    values[j] = pv[q];
+                }
+                return Ok(ascending(values, out, n, r));
+            }
+        }
+    }
     drop(op);
-    let (mut values, mut vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k, p.threads)?;
+    // Otherwise a Rayleigh–Ritz step on all pairs with the definite factor below the
+    // spectrum.
+    let (op0, neg) = factor_at(sym, a, mass, sigma0, eps)?;
+    if neg > 0 {
+        return Err(Error::NotPositiveDefinite { pivot: neg });
+    }
+    let (mut values, mut vecs) =
+        super::refine::refine(&op0, a, eps, mass, &vecs, k, &[], p.threads)?;
     // One step nearly always suffices; a second one costs far less than the fallback
     // (pyFM's lion: 1.1e-9 after one step, 7.5e-11 after two).
     let mut steps = 1;
@@ -340,10 +399,30 @@ fn solve_split<T: Scalar<Real = f64>>(
                 iterations: r,
             });
         }
-        (values, vecs) = super::refine::refine(op0, a, eps, mass, &vecs, k, p.threads)?;
+        (values, vecs) = super::refine::refine(&op0, a, eps, mass, &vecs, k, &[], p.threads)?;
         steps += 1;
     }
     Ok((values, vecs, r))
+}
+
+/// The pairs sorted by ascending eigenvalue (column-major vectors), with `r`.
+fn ascending<T: Scalar<Real = f64>>(
+    values: Vec<f64>,
+    vecs: Vec<T>,
+    n: usize,
+    r: usize,
+) -> (Vec<f64>, Vec<T>, usize) {
+    let mut idx: Vec<usize> = (0..values.len()).collect();
+    idx.sort_by(|&x, &y| {
+        values[x]
+            .partial_cmp(&values[y])
+            .unwrap_or(core::cmp::Ordering::Equal)
+    });
+    let mut out = Vec::with_capacity(vecs.len());
+    for &q in &idx {
+        out.extend_from_slice(&vecs[q * n..(q + 1) * n]);
+    }
+    (idx.iter().map(|&q| values[q]).collect(), out, r)
 }
 
 /// Residual bound the computed pairs are checked against (see [`accuracy`]'s measure).
@@ -359,40 +438,87 @@ fn max_residual<T: Scalar<Real = f64>>(
     vecs: &[T],
     threads: usize,
 ) -> f64 {
-    let n = mass.len();
     let lmax = values.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
+    pair_residuals(a, eps, mass, Some(values), vecs, lmax, threads)
+        .1
+        .into_iter()
+        .fold(0.0f64, f64::max)
+}
+
+/// The Rayleigh quotients `xᴴ(A + εI)x / xᴴMx` of column-major vectors and the residuals
+/// of those pairs, measured as [`accuracy`] does with `lmax` as the largest eigenvalue
+/// magnitude (NaN residuals come back as infinity).
+fn rayleigh_residuals<T: Scalar<Real = f64>>(
+    a: &Csr<T>,
+    eps: f64,
+    mass: &[f64],
+    vecs: &[T],
+    lmax: f64,
+    threads: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    pair_residuals(a, eps, mass, None, vecs, lmax, threads)
+}
+
+/// Residuals of the pairs `(values[j], column j)`, or with `values = None` of the
+/// Rayleigh quotients (returned first).
+fn pair_residuals<T: Scalar<Real = f64>>(
+    a: &Csr<T>,
+    eps: f64,
+    mass: &[f64],
+    values: Option<&[f64]>,
+    vecs: &[T],
+    lmax: f64,
+    threads: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = mass.len();
+    let k = vecs.len().checked_div(n).unwrap_or(0);
     let rho = (0..n)
         .map(|i| libm::fabs(a.get(i, i).map(|x| x.re()).unwrap_or(0.0) + eps) / mass[i])
         .fold(0.0f64, f64::max);
     let floor = (1e-3 * lmax).max(1e-6 * rho).max(1e-300);
-    let worst_of = |cols: core::ops::Range<usize>| -> f64 {
+    let sum4 = |v: [f64; 4]| (v[0] + v[1]) + (v[2] + v[3]);
+    let part = |cols: core::ops::Range<usize>| -> (Vec<f64>, Vec<f64>) {
         let mut y = alloc::vec![T::ZERO; n];
-        let mut worst = 0.0f64;
+        let (mut lam_out, mut res_out) = (Vec::new(), Vec::new());
         for j in cols {
-            let lam = values[j];
             let x = &vecs[j * n..(j + 1) * n];
             if a.mul_vec(x, &mut y).is_err() {
-                return f64::INFINITY;
+                lam_out.push(f64::NAN);
+                res_out.push(f64::INFINITY);
+                continue;
             }
+            for i in 0..n {
+                y[i] += x[i].scale(eps);
+            }
+            let lam = match values {
+                Some(v) => v[j],
+                None => {
+                    let (mut num, mut den) = ([0.0f64; 4], [0.0f64; 4]);
+                    for i in 0..n {
+                        num[i % 4] += (x[i].conj() * y[i]).re();
+                        den[i % 4] += x[i].abs2() * mass[i];
+                    }
+                    sum4(num) / sum4(den)
+                }
+            };
             let (mut r2, mut b2) = ([0.0f64; 4], [0.0f64; 4]);
             for i in 0..n {
                 let mx = x[i].scale(mass[i]);
-                r2[i % 4] += (y[i] + x[i].scale(eps) - mx.scale(lam)).abs2();
+                r2[i % 4] += (y[i] - mx.scale(lam)).abs2();
                 b2[i % 4] += mx.abs2();
             }
-            let (r2, b2) = (
-                (r2[0] + r2[1]) + (r2[2] + r2[3]),
-                (b2[0] + b2[1]) + (b2[2] + b2[3]),
-            );
-            let res = libm::sqrt(r2 / b2.max(1e-300)) / libm::fabs(lam).max(floor);
-            worst = worst.max(if res.is_nan() { f64::INFINITY } else { res });
+            let res = libm::sqrt(sum4(r2) / sum4(b2).max(1e-300)) / libm::fabs(lam).max(floor);
+            lam_out.push(lam);
+            res_out.push(if res.is_nan() { f64::INFINITY } else { res });
         }
-        worst
+        (lam_out, res_out)
     };
-    let k = values.len();
     let half = if threads >= 2 { k / 2 } else { k };
-    let (w0, w1) = crate::par::join(threads, || worst_of(0..half), || worst_of(half..k));
-    w0.max(w1)
+    let ((mut l0, mut r0), (l1, r1)) =
+        crate::par::join(threads, || part(0..half), || part(half..k));
+    l0.extend(l1);
+    r0.extend(r1);
+    (l0, r0)
 }
 
 /// Checks with Sylvester's inertia that no eigenvalue below the largest one found was

@@ -305,10 +305,10 @@ fn interior_shift_matches_dense_and_the_shift_below() {
     let sym = LdltSymbolic::new(&l).unwrap();
     let tr_a: f64 = (0..n).map(|i| l.get(i, i).unwrap()).sum();
     let sigma0 = -0.3 * (k as f64 / n as f64) * tr_a / m.iter().sum::<f64>();
-    let (op0, neg) = factor_at(&sym, &l, &m, sigma0, eps).unwrap();
+    let (_, neg) = factor_at(&sym, &l, &m, sigma0, eps).unwrap();
     assert_eq!(neg, 0);
     let scale = tr_a / m.iter().sum::<f64>();
-    let (values, vecs, _) = solve_split(&sym, &l, &m, k, eps, &op0, scale, &p).unwrap();
+    let (values, vecs, _) = solve_split(&sym, &l, &m, k, eps, sigma0, scale, &p).unwrap();
     let d = dense_gen(&l, eps, &m);
     for j in 0..k {
         assert!(
@@ -322,7 +322,7 @@ fn interior_shift_matches_dense_and_the_shift_below() {
     // Two threads (with the `parallel` feature) split the work, not the arithmetic: the
     // same bits.
     let p2 = SpectrumParams { threads: 2, ..p };
-    let (values2, vecs2, _) = solve_split(&sym, &l, &m, k, eps, &op0, scale, &p2).unwrap();
+    let (values2, vecs2, _) = solve_split(&sym, &l, &m, k, eps, sigma0, scale, &p2).unwrap();
     assert_eq!(values, values2);
     assert_eq!(vecs, vecs2);
     for i in 0..k {
