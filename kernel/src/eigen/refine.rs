@@ -13,7 +13,8 @@
 //! noise of a Lanczos run at an interior shift (spread over the high end of the spectrum)
 //! is removed, and the Ritz step restores exact `M`-orthonormality and the best
 //! eigenvalues the subspace holds (Saad, *Numerical Methods for Large Eigenvalue
-//! Problems*, §5.1 and §4.3). Real scalars only (the small eigenproblem is real).
+//! Problems*, §5.1 and §4.3). Real scalars, or a single complex vector (the small
+//! eigenproblem is real).
 //!
 //! The step can also *polish* a few pairs only: given `M`-orthonormal vectors `K` that are
 //! already accurate, `Y` is `M`-orthogonalised against `K` (twice) before the Ritz step, so
@@ -50,9 +51,11 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
     keep: &[T],
     threads: usize,
 ) -> Result<(Vec<f64>, Vec<T>)> {
-    if T::COMPLEX {
+    // The small Gram matrices are formed real: exact for real scalars, and for complex
+    // ones only when they are 1 × 1 (the real diagonal of a Hermitian matrix).
+    if T::COMPLEX && k > 1 {
         return Err(Error::InvalidParameter {
-            what: "Rayleigh-Ritz refinement is implemented for real scalars",
+            what: "Rayleigh-Ritz refinement of several complex vectors",
         });
     }
     let n = mass.len();
@@ -129,7 +132,8 @@ pub(crate) fn refine<T: Scalar<Real = f64>>(
         let mut my = alloc::vec![T::ZERO; n * cb];
         let mut ay = alloc::vec![T::ZERO; n * cb];
         let mut work = alloc::vec![0.0; gemm_req()];
-        let mut h = alloc::vec![T::ZERO; 0];
+        // (Scratch of the complex Gram, which is formed through the projection kernel.)
+        let mut h = alloc::vec![T::ZERO; if T::COMPLEX { k * cb } else { 0 }];
         let mut g = alloc::vec![0.0; k * k];
         let mut bm = alloc::vec![0.0; k * k];
         let mut c0 = first * cb;

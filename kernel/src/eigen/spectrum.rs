@@ -16,7 +16,7 @@
 //!   1e-14 with the default *automatic* shift `σ = −0.3·(k/n)·tr(A)/tr(M)` (about a tenth
 //!   of `λ_k` on a surface, by Weyl's law; negative, so `A + εI − σM` is definite for PSD
 //!   `A`). `sigma: Some(s)` uses a fixed shift.
-//! - For the Laplacian's `k ≥ 32` smallest pairs an *interior* shift is tried first
+//! - For `k ≥ 16` smallest pairs (both Laplacians) an *interior* shift is tried first
 //!   (`solve_split`): `σ` near `λ_k/2`, all negative `θ` and the largest positive ones
 //!   ([`Which::Split`](super::lanczos::Which::Split)), so that both ends of the wanted set
 //!   are extremes of the spectrum of `OP`. The Ritz pairs are kept (eigenvalues as
@@ -65,8 +65,9 @@ pub struct SpectrumParams {
     /// Return the `k` eigenvalues of least magnitude (SciPy's `sigma=0, which='LM'`)
     /// instead of the `k` smallest; they differ only for an indefinite `A`.
     pub nearest_zero: bool,
-    /// Try an interior shift first (see `solve_split`; real matrices with `k ≥ 32` and
-    /// `n ≥ 4k`, falling back to the shift below the spectrum on any failure).
+    /// Try an interior shift first (see `solve_split`; `k ≥ 16` and `n ≥ 4k`, falling back
+    /// to the shift below the spectrum on any failure; complex matrices only keep its
+    /// result when no pair needs the Rayleigh–Ritz step, which is real-only).
     pub interior_shift: bool,
     /// Lanczos settings.
     pub lanczos: LanczosParams,
@@ -104,7 +105,7 @@ impl SpectrumParams {
             retries: 4,
             clip_negative: false,
             nearest_zero: true,
-            interior_shift: false,
+            interior_shift: true,
             lanczos: LanczosParams::default(),
             threads: 1,
         }
@@ -245,7 +246,7 @@ fn solve_once<T: Scalar<Real = f64>>(
     scale: f64,
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
-    if p.interior_shift && !T::COMPLEX && !p.nearest_zero && k >= 32 && mass.len() >= 4 * k {
+    if p.interior_shift && k >= SPLIT_MIN_K && mass.len() >= 4 * k {
         // Any failure of the faster path (an unstable factor, a count off, a residual
         // over the bound) falls back to the shift below the spectrum.
         if let Ok(found) = solve_split(sym, a, mass, k, eps, sigma0, scale, p) {
@@ -277,6 +278,10 @@ const REFINE_STEPS: usize = 3;
 
 /// Lanczos tolerance of the interior-shift path (see `solve_split`).
 const SPLIT_TOL: f64 = 1e-11;
+
+/// Fewest pairs for which the interior shift is tried (below, the shift below the spectrum
+/// needs few restarts anyway).
+const SPLIT_MIN_K: usize = 16;
 
 /// Restarts the interior-shift path may take before it gives up (and the caller falls back).
 const SPLIT_MAX_RESTARTS: usize = 30;
@@ -356,27 +361,11 @@ fn solve_split<T: Scalar<Real = f64>>(
     // measured against the absolute floor): one Ritz step on those alone, with this
     // factor, kept orthogonal to the others.
     if bad.len() <= POLISH_MAX {
-        let (mut good, mut rough) = (Vec::with_capacity(n * (k - bad.len())), Vec::new());
-        for j in 0..k {
-            let col = &vecs[j * n..(j + 1) * n];
-            if bad.contains(&j) {
-                rough.extend_from_slice(col);
-            } else {
-                good.extend_from_slice(col);
+        if let Some((out, pv)) = polish(&op, a, eps, mass, &vecs, k, &bad, lmax) {
+            for (q, &j) in bad.iter().enumerate() {
+                values[j] = pv[q];
             }
-        }
-        if let Ok((_, polished)) =
-            super::refine::refine(&op, a, eps, mass, &rough, bad.len(), &good, 1)
-        {
-            let (pv, pres) = rayleigh_residuals(a, eps, mass, &polished, lmax, 1);
-            if pres.iter().all(|&x| x <= VERIFY_TOL) {
-                let mut out = vecs;
-                for (q, &j) in bad.iter().enumerate() {
-                    out[j * n..(j + 1) * n].copy_from_slice(&polished[q * n..(q + 1) * n]);
-                    values[j] = pv[q];
-                }
-                return Ok(ascending(values, out, n, r));
-            }
+            return Ok(ascending(values, out, n, r));
         }
     }
     drop(op);
@@ -403,6 +392,53 @@ fn solve_split<T: Scalar<Real = f64>>(
         steps += 1;
     }
     Ok((values, vecs, r))
+}
+
+/// One Ritz step with `op` on the columns `bad` of `vecs` (column-major, `k` columns), kept
+/// `M`-orthogonal to the others: `Some((vectors, Rayleigh quotients of the polished
+/// columns))` when every polished residual meets [`VERIFY_TOL`]. Real vectors are polished
+/// together; complex ones one at a time (the complex Ritz step takes one vector), each
+/// against all other columns, the already polished included.
+#[allow(clippy::too_many_arguments)]
+fn polish<T: Scalar<Real = f64>>(
+    op: &ShiftInvert<T>,
+    a: &Csr<T>,
+    eps: f64,
+    mass: &[f64],
+    vecs: &[T],
+    k: usize,
+    bad: &[usize],
+    lmax: f64,
+) -> Option<(Vec<T>, Vec<f64>)> {
+    let n = mass.len();
+    let mut out = vecs.to_vec();
+    let groups: Vec<&[usize]> = if T::COMPLEX {
+        bad.chunks(1).collect()
+    } else {
+        alloc::vec![bad]
+    };
+    for group in groups {
+        let (mut keep, mut rough) = (Vec::with_capacity(n * (k - group.len())), Vec::new());
+        for j in 0..k {
+            let col = &out[j * n..(j + 1) * n];
+            if group.contains(&j) {
+                rough.extend_from_slice(col);
+            } else {
+                keep.extend_from_slice(col);
+            }
+        }
+        let (_, polished) =
+            super::refine::refine(op, a, eps, mass, &rough, group.len(), &keep, 1).ok()?;
+        for (q, &j) in group.iter().enumerate() {
+            out[j * n..(j + 1) * n].copy_from_slice(&polished[q * n..(q + 1) * n]);
+        }
+    }
+    let mut sel = Vec::with_capacity(n * bad.len());
+    for &j in bad {
+        sel.extend_from_slice(&out[j * n..(j + 1) * n]);
+    }
+    let (pv, pres) = rayleigh_residuals(a, eps, mass, &sel, lmax, 1);
+    pres.iter().all(|&x| x <= VERIFY_TOL).then_some((out, pv))
 }
 
 /// The pairs sorted by ascending eigenvalue (column-major vectors), with `r`.

@@ -353,3 +353,59 @@ fn interior_shift_matches_dense_and_the_shift_below() {
         );
     }
 }
+
+/// The interior-shift path polishes a single complex vector with a Ritz step kept
+/// orthogonal to the others (the only complex case the Rayleigh–Ritz step takes): a
+/// spoiled eigenvector comes back accurate, `M`-orthogonal to the kept ones.
+#[test]
+fn polishing_one_complex_vector() {
+    let mesh = icosphere(2);
+    let lc = connection_laplacian(&mesh, &polar_coordinates(&mesh, None));
+    let mv = mass_voronoi(&mesh);
+    let (n, k) = (mv.len(), 6);
+    let p = SpectrumParams {
+        interior_shift: false,
+        ..SpectrumParams::connection(k)
+    };
+    let e = generalized_smallest(&lc, &mv, &p).unwrap();
+    // Column-major copies; the last column gets high-frequency noise (what the rounding of
+    // indefinite solves leaves): (M⁻¹A)² of a pseudo-random vector, of relative size 1e-6.
+    let col = |j: usize| -> Vec<Complex64> { (0..n).map(|i| e.vectors[i * k + j]).collect() };
+    let keep: Vec<Complex64> = (0..k - 1).flat_map(col).collect();
+    let mut noise: Vec<Complex64> = (0..n)
+        .map(|i| Complex64::new((0.7 * i as f64).sin(), (1.3 * i as f64).cos()))
+        .collect();
+    let mut tmp = alloc::vec![Complex64::new(0.0, 0.0); n];
+    for _ in 0..2 {
+        lc.mul_vec(&noise, &mut tmp).unwrap();
+        for i in 0..n {
+            noise[i] = tmp[i] / mv[i];
+        }
+    }
+    let scale = 1e-6 / noise.iter().map(|z| z.norm()).fold(0.0f64, f64::max);
+    let mut rough = col(k - 1);
+    for (v, z) in rough.iter_mut().zip(&noise) {
+        *v += z * scale;
+    }
+    let lam = e.values[k - 1];
+    let before = max_residual(&lc, 0.0, &mv, &[lam], &rough, 1);
+    let sym = LdltSymbolic::new(&lc).unwrap();
+    let (op, neg) = factor_at(&sym, &lc, &mv, -0.05 * e.values[k - 1].abs(), 0.0).unwrap();
+    assert_eq!(neg, 0);
+    let (mu, v) = crate::eigen::refine::refine(&op, &lc, 0.0, &mv, &rough, 1, &keep, 1).unwrap();
+    let after = max_residual(&lc, 0.0, &mv, &mu, &v, 1);
+    // One step damps a component along φ_e by about λ_k / λ_e (λ_max / λ_k is small on
+    // this 162-vertex sphere).
+    assert!(after < 0.2 * before, "residual {before:.2e} -> {after:.2e}");
+    assert!(
+        (mu[0] - lam).abs() <= 1e-10 * lam.abs(),
+        "{} vs {lam}",
+        mu[0]
+    );
+    for j in 0..k - 1 {
+        let g: Complex64 = (0..n).map(|i| keep[j * n + i].conj() * v[i] * mv[i]).sum();
+        assert!(g.norm() < 1e-12, "against {j}: {g}");
+    }
+    // Several complex vectors are refused (the small Gram matrices are formed real).
+    assert!(crate::eigen::refine::refine(&op, &lc, 0.0, &mv, &keep[..2 * n], 2, &[], 1).is_err());
+}
