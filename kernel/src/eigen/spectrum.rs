@@ -328,7 +328,11 @@ fn solve_split<T: Scalar<Real = f64>>(
     let mut found = None;
     for _try in 0..3 {
         let (op, below, sigma) = factor_near(sym, a, mass, target, eps, true)?;
-        if 4 * below >= k && 4 * below <= 3 * k {
+        // Complex factorisations cost about four real ones: any shift with a few pairs
+        // below it is taken rather than another try (the count can jump on the connection
+        // Laplacian's clustered low end; 173k-vertex armadillo: 4, then 19, then 8 of 20).
+        let low = if T::COMPLEX { 4 } else { k };
+        if 4 * below >= low && 4 * below <= 3 * k {
             found = Some((op, below, sigma));
             break;
         }
