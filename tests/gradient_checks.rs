@@ -354,52 +354,30 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             PairShape::new(&d.evecs, &d.evals, &d.mass, sg, &d.cevals, &p).unwrap()
         };
         let (pa, pb) = (ps(&sa), ps(&sb));
-        // The map layers and loss alone, with respect to the features (smooth).
-        {
-            let fa0 = randv(&mut rng, n * 128, 1.0);
-            let fb0 = randv(&mut rng, sb.n() * 128, 1.0);
-            let mut eval = |th: &[f64]| {
-                let (a, b) = th.split_at(n * 128);
-                pair_loss(&pa, &pb, a, b, 128, &p, None).unwrap().loss
-            };
-            let (mut ga, mut gb) = (vec![0.0; n * 128], vec![0.0; sb.n() * 128]);
-            pair_loss(&pa, &pb, &fa0, &fb0, 128, &p, Some((&mut ga, &mut gb))).unwrap();
-            let mut th = fa0.clone();
-            th.extend(&fb0);
-            ga.extend(gb);
-            check(
-                "map layers C, Q and loss",
-                &mut eval,
-                &th,
-                &ga,
-                &[H_MAP],
-                &mut rng,
-            );
-        }
-        // The same with the optional bijectivity term ‖C₁₂C₂₁ − I‖² (both solves).
-        {
-            let pb_ = FmapParams { w_bij: 0.7, ..p };
-            let fa0 = randv(&mut rng, n * 128, 1.0);
-            let fb0 = randv(&mut rng, sb.n() * 128, 1.0);
-            let mut eval = |th: &[f64]| {
-                let (a, b) = th.split_at(n * 128);
-                pair_loss(&pa, &pb, a, b, 128, &pb_, None).unwrap().loss
-            };
-            let (mut ga, mut gb) = (vec![0.0; n * 128], vec![0.0; sb.n() * 128]);
-            let o = pair_loss(&pa, &pb, &fa0, &fb0, 128, &pb_, Some((&mut ga, &mut gb))).unwrap();
-            assert!(o.loss_bij > 0.0);
-            assert!((o.loss - (o.loss_c + o.loss_q + 0.7 * o.loss_bij)).abs() <= 1e-12 * o.loss);
-            let mut th = fa0.clone();
-            th.extend(&fb0);
-            ga.extend(gb);
-            check(
+        // The map layers and loss alone, with respect to the features (smooth); then the
+        // same with the optional bijectivity term ‖C₁₂C₂₁ − I‖² (both solves).
+        for (pm, what) in [
+            (p, "map layers C, Q and loss"),
+            (
+                FmapParams { w_bij: 0.7, ..p },
                 "map layers C, Q and loss with the bijectivity term",
-                &mut eval,
-                &th,
-                &ga,
-                &[H_MAP],
-                &mut rng,
-            );
+            ),
+        ] {
+            let fa0 = randv(&mut rng, n * 128, 1.0);
+            let fb0 = randv(&mut rng, sb.n() * 128, 1.0);
+            let mut eval = |th: &[f64]| {
+                let (a, b) = th.split_at(n * 128);
+                pair_loss(&pa, &pb, a, b, 128, &pm, None).unwrap().loss
+            };
+            let (mut ga, mut gb) = (vec![0.0; n * 128], vec![0.0; sb.n() * 128]);
+            let o = pair_loss(&pa, &pb, &fa0, &fb0, 128, &pm, Some((&mut ga, &mut gb))).unwrap();
+            assert_eq!(o.loss_bij > 0.0, pm.w_bij != 0.0);
+            let total = o.loss_c + o.loss_q + pm.w_bij * o.loss_bij;
+            assert!((o.loss - total).abs() <= 1e-12 * o.loss);
+            let mut th = fa0.clone();
+            th.extend(&fb0);
+            ga.extend(gb);
+            check(what, &mut eval, &th, &ga, &[H_MAP], &mut rng);
         }
         let cfg = net.config.clone();
         let run = |th: &[f64]| {
