@@ -13,6 +13,9 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+#[global_allocator]
+static ALLOC: heap::HugePageAlloc = heap::HugePageAlloc;
+
 /// Deep Orientation-Aware Functional Maps (DUO-FM) in Rust.
 #[derive(Parser)]
 #[command(name = "duofm", version, about, propagate_version = true)]

@@ -351,6 +351,11 @@ fn check_pair(u: &mut Unstructured) {
         gamma: num(u, 1.0 / 16.0),
         w_c: num(u, 1.0),
         w_q: num(u, 1.0),
+        w_bij: if u.arbitrary::<bool>().unwrap_or(false) {
+            num(u, 1.0)
+        } else {
+            0.0
+        },
     };
     let d = size(u, 1);
     let (e1, l1, m1, s1, c1) = shape(u, kall, kq);
@@ -369,7 +374,12 @@ fn check_pair(u: &mut Unstructured) {
     let Ok(o) = pair_loss(&p1, &p2, &f1, &f2, d, &p, Some((&mut g1, &mut g2))) else {
         return;
     };
-    assert!(o.loss.is_finite() && o.loss_c.is_finite() && o.loss_q.is_finite());
+    assert!(
+        o.loss.is_finite()
+            && o.loss_c.is_finite()
+            && o.loss_q.is_finite()
+            && o.loss_bij.is_finite()
+    );
     assert!(o.c.iter().all(|v| v.is_finite()), "pair_loss: C {:?}", o.c);
     assert!(o.q.iter().all(|v| v.is_finite()), "pair_loss: Q {:?}", o.q);
     assert!(

@@ -67,6 +67,9 @@ pub struct LanczosParams {
     pub max_deflate: usize,
     /// Which eigenvalues of `OP` are wanted.
     pub which: Which,
+    /// Threads the final Ritz-vector product may use (with the `parallel` feature, 2
+    /// splits it by columns onto a scoped second thread; the same results as on one).
+    pub threads: usize,
 }
 
 impl Default for LanczosParams {
@@ -79,6 +82,7 @@ impl Default for LanczosParams {
             seed: 0x5eed,
             max_deflate: 0,
             which: Which::LargestAlgebraic,
+            threads: 1,
         }
     }
 }
@@ -149,7 +153,7 @@ pub fn lanczos_req<T: Scalar>(
         + (m + b).max(p.max_deflate) * b // H
         + CHUNK * m          // rotation scratch
         + op_work;
-    let reals = 2 * m * m + 4 * m + b * b + 2 * b + gemm_req();
+    let reals = 2 * m * m + 4 * m + b * b + 2 * b + gemm_req() * p.threads.clamp(1, 2);
     Ok((scalars, reals))
 }
 
@@ -445,7 +449,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     let (res, rr) = split(rr, m);
     let (order, rr) = split(rr, m);
     let (r, rr) = split(rr, b * b + 2 * b);
-    let (gw, _) = split(rr, gemm_req());
+    let (gw, _) = split(rr, gemm_req() * params.threads.clamp(1, 2));
 
     let mut rng = SplitMix(params.seed);
     let mut info = LanczosInfo {
@@ -559,12 +563,28 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
             }
             // Ritz vectors V S_sel; the chosen columns of S, transposed, go into T's space.
             select_columns(s, m, k, order, t);
-            let mut r0 = 0;
-            while r0 < n {
-                let r1 = (r0 + CHUNK).min(n);
-                combine_gemm(v, n, m, t, k, &mut vecs[r0..], n, r0, r1, gw)?;
-                r0 = r1;
-            }
+            // With two threads, each forms half of the columns (its own GEMM workspace).
+            let (gw0, gw1) = gw.split_at_mut(gemm_req());
+            let half = if gw1.is_empty() { k } else { k / 2 };
+            let (lo, hi) = vecs[..n * k].split_at_mut(half * n);
+            let (t0, t1) = t[..k * m].split_at(half * m);
+            let basis = &v[..n * m];
+            let ritz = |sel: &[f64], cols: usize, out: &mut [T], gw: &mut [f64]| -> Result<()> {
+                let mut r0 = 0;
+                while cols > 0 && r0 < n {
+                    let r1 = (r0 + CHUNK).min(n);
+                    combine_gemm(basis, n, m, sel, cols, &mut out[r0..], n, r0, r1, gw)?;
+                    r0 = r1;
+                }
+                Ok(())
+            };
+            let (ra, rb) = crate::par::join(
+                params.threads,
+                || ritz(t0, half, lo, gw0),
+                || ritz(t1, k - half, hi, gw1),
+            );
+            ra?;
+            rb?;
             info.restarts = restarts;
             return Ok(info);
         }

@@ -816,6 +816,10 @@ pub fn generalized_smallest<T: Scalar<Real = f64>>(
             got: mass.len(),
         });
     }
+    // The thread budget reaches the Lanczos runs' final products too.
+    let mut own = *params;
+    own.lanczos.threads = own.threads;
+    let params = &own;
     let k = params.k;
     if k == 0 || k > n {
         return Err(Error::InvalidParameter {

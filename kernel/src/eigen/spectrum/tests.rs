@@ -321,7 +321,14 @@ fn interior_shift_matches_dense_and_the_shift_below() {
     assert!(max_residual(&l, eps, &m, &values, &vecs, 1) <= VERIFY_TOL);
     // Two threads (with the `parallel` feature) split the work, not the arithmetic: the
     // same bits.
-    let p2 = SpectrumParams { threads: 2, ..p };
+    let p2 = SpectrumParams {
+        threads: 2,
+        lanczos: super::super::lanczos::LanczosParams {
+            threads: 2,
+            ..p.lanczos
+        },
+        ..p
+    };
     let (values2, vecs2, _) = solve_split(&sym, &l, &m, k, eps, sigma0, scale, &p2).unwrap();
     assert_eq!(values, values2);
     assert_eq!(vecs, vecs2);
