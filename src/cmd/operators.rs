@@ -65,7 +65,9 @@ pub fn precompute_npz(
                 slow,
             )
         });
-        let w = operator_arrays(&l, &ops)?;
+        // Room for the spectra too: appending them then never moves the archive.
+        let spectra = n * (k.min(n) * 8 + kq.min(n) * 16) + (k + kq) * 8 + 4096;
+        let w = operator_arrays(&l, &ops, spectra)?;
         Ok((w, t_ops, complex))
     };
     let (real, other) = std::thread::scope(|sc| {
@@ -109,9 +111,22 @@ pub fn precompute_npz(
 }
 
 /// The archive with the mesh and its operators (every array but the spectra).
-fn operator_arrays(l: &crate::load::Loaded, ops: &ShapeOperators) -> Result<NpzWriter, String> {
+fn operator_arrays(
+    l: &crate::load::Loaded,
+    ops: &ShapeOperators,
+    extra: usize,
+) -> Result<NpzWriter, String> {
     let n = l.mesh.n_vertices();
-    let mut w = NpzWriter::new();
+    let sparse = |nnz: usize, value: usize| nnz * (value + 8) + (n + 1) * 8;
+    let bytes = n * (24 + 8 + 8 + 8 + 72)
+        + l.mesh.n_faces() * 24
+        + sparse(ops.laplacian.nnz(), 8)
+        + sparse(ops.grad_x.nnz(), 8)
+        + sparse(ops.grad_y.nnz(), 8)
+        + sparse(ops.connection_laplacian.nnz(), 16)
+        + sparse(ops.grad_complex.nnz(), 16)
+        + 16 * 1024;
+    let mut w = NpzWriter::with_capacity(bytes + extra);
     let flat = |v: &[[f64; 3]]| NpyData::F64(v.iter().flatten().copied().collect());
     dense(&mut w, "vertices", vec![n, 3], flat(l.mesh.vertices()))?;
     dense(

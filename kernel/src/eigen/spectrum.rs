@@ -232,6 +232,11 @@ fn factor_near<T: Scalar<Real = f64>>(
     Err(last)
 }
 
+/// Pairs found by one attempt: `(eigenvalues, column-major vectors, restarts, probe)`,
+/// where `probe = Some((c, count))` is an inertia count of eigenvalues below `c` already
+/// made (for [`complete_by_inertia`]).
+type Found<T> = (Vec<f64>, Vec<T>, usize, Option<(f64, usize)>);
+
 /// One attempt at the `k` smallest pairs of `(A + εI, M)` with the shift `sigma0`, which
 /// must lie below the spectrum (checked by the inertia of the factor); `scale` is
 /// `|tr A| / tr M` (for the interior shift's estimate of `λ_k`).
@@ -245,7 +250,7 @@ fn solve_once<T: Scalar<Real = f64>>(
     sigma0: f64,
     scale: f64,
     p: &SpectrumParams,
-) -> Result<(Vec<f64>, Vec<T>, usize)> {
+) -> Result<Found<T>> {
     if p.interior_shift && k >= SPLIT_MIN_K && mass.len() >= 4 * k {
         // Any failure of the faster path (an unstable factor, a count off, a residual
         // over the bound) falls back to the shift below the spectrum.
@@ -263,14 +268,14 @@ fn solve_once<T: Scalar<Real = f64>>(
     // problem, and if any misses the bound, solve again with a larger basis and a tighter
     // tolerance.
     if max_residual(a, eps, mass, &values, &vecs, p.threads) <= VERIFY_TOL {
-        return Ok((values, vecs, r));
+        return Ok((values, vecs, r, None));
     }
     let mut lp = p.lanczos;
     lp.ncv = 3 * k + lp.block.max(1);
     lp.tol = lp.tol.min(1e-14);
     let (theta, vecs, r2) = run_lanczos(&op, mass, k, &lp, &[])?;
     let values = theta.iter().map(|&t| sigma0 + 1.0 / t).collect();
-    Ok((values, vecs, r + r2))
+    Ok((values, vecs, r + r2, None))
 }
 
 /// Rayleigh–Ritz steps the interior-shift path may take before it gives up.
@@ -313,7 +318,7 @@ fn solve_split<T: Scalar<Real = f64>>(
     sigma0: f64,
     scale: f64,
     p: &SpectrumParams,
-) -> Result<(Vec<f64>, Vec<T>, usize)> {
+) -> Result<Found<T>> {
     let n = mass.len();
     let bad = Error::NoConvergence {
         wanted: k,
@@ -354,23 +359,39 @@ fn solve_split<T: Scalar<Real = f64>>(
     let (theta, vecs, r) = run_lanczos(&op, mass, k, &lp, &[])?;
     let approx: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
     let lmax = approx.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
-    let (mut values, res) = rayleigh_residuals(a, eps, mass, &vecs, lmax, p.threads);
-    let bad: Vec<usize> = (0..k)
-        .filter(|&j| res[j].is_nan() || res[j] > VERIFY_TOL)
-        .collect();
-    if bad.is_empty() {
-        return Ok(ascending(values, vecs, n, r));
-    }
-    // A few pairs over the bound (typically the near-null vector, whose residual is
-    // measured against the absolute floor): one Ritz step on those alone, with this
-    // factor, kept orthogonal to the others.
-    if bad.len() <= POLISH_MAX {
-        if let Some((out, pv)) = polish(&op, a, eps, mass, &vecs, k, &bad, lmax) {
-            for (q, &j) in bad.iter().enumerate() {
-                values[j] = pv[q];
+    // The completeness check's inertia count just above the largest eigenvalue (known to
+    // ~1e-11 already) runs beside the residual check and the polish.
+    let top = approx.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+    let probe = top + 1e-9 * libm::fabs(top).max(1e-12);
+    let (checked, counted) = crate::par::join(
+        p.threads,
+        || {
+            let (mut values, res) = rayleigh_residuals(a, eps, mass, &vecs, lmax, 1);
+            let bad: Vec<usize> = (0..k)
+                .filter(|&j| res[j].is_nan() || res[j] > VERIFY_TOL)
+                .collect();
+            if bad.is_empty() {
+                return Some((values, None));
             }
-            return Ok(ascending(values, out, n, r));
-        }
+            // A few pairs over the bound (typically the near-null vector, whose residual
+            // is measured against the absolute floor): one Ritz step on those alone, with
+            // this factor, kept orthogonal to the others.
+            if bad.len() <= POLISH_MAX {
+                if let Some((out, pv)) = polish(&op, a, eps, mass, &vecs, k, &bad, lmax) {
+                    for (q, &j) in bad.iter().enumerate() {
+                        values[j] = pv[q];
+                    }
+                    return Some((values, Some(out)));
+                }
+            }
+            None
+        },
+        || factor_at(sym, a, mass, probe, eps).map(|(_, below)| (probe, below)),
+    );
+    let counted = counted.ok();
+    if let Some((values, polished)) = checked {
+        let (values, vecs, r) = ascending(values, polished.unwrap_or(vecs), n, r);
+        return Ok((values, vecs, r, counted));
     }
     drop(op);
     // Otherwise a Rayleigh–Ritz step on all pairs with the definite factor below the
@@ -395,7 +416,7 @@ fn solve_split<T: Scalar<Real = f64>>(
         (values, vecs) = super::refine::refine(&op0, a, eps, mass, &vecs, k, &[], p.threads)?;
         steps += 1;
     }
-    Ok((values, vecs, r))
+    Ok((values, vecs, r, counted))
 }
 
 /// One Ritz step with `op` on the columns `bad` of `vecs` (column-major, `k` columns), kept
@@ -573,15 +594,21 @@ fn complete_by_inertia<T: Scalar<Real = f64>>(
     k: usize,
     eps: f64,
     sigma0: f64,
-    found: (Vec<f64>, Vec<T>, usize),
+    found: Found<T>,
     p: &SpectrumParams,
 ) -> Result<(Vec<f64>, Vec<T>, usize)> {
     let n = mass.len();
-    let (mut values, mut vecs, mut restarts) = found;
+    let (mut values, mut vecs, mut restarts, mut counted) = found;
     for _round in 0..4 {
         let top = values.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
-        let probe = top + 1e-9 * libm::fabs(top).max(1e-12);
-        let (_, below) = factor_at(sym, a, mass, probe, eps)?;
+        // A count made beforehand serves when it lies above everything found.
+        let (probe, below) = match counted.take() {
+            Some((c, below)) if top <= c => (c, below),
+            _ => {
+                let probe = top + 1e-9 * libm::fabs(top).max(1e-12);
+                (probe, factor_at(sym, a, mass, probe, eps)?.1)
+            }
+        };
         let have = values.iter().filter(|&&v| v <= probe).count();
         if below <= have || have >= n {
             return Ok((values, vecs, restarts));

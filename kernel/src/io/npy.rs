@@ -113,6 +113,14 @@ impl NpyArray {
 
     /// Serialises to `.npy` bytes (format 1.0, little endian).
     pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        self.write_to(&mut out);
+        out
+    }
+
+    /// Appends the `.npy` bytes of [`to_bytes`](Self::to_bytes) to `out` (reserving
+    /// exactly what they need).
+    pub fn write_to(&self, out: &mut Vec<u8>) {
         let mut dict = String::new();
         let _ = write!(
             dict,
@@ -132,30 +140,38 @@ impl NpyArray {
             dict.push(' ');
         }
         dict.push('\n');
-        let mut out = Vec::with_capacity(10 + dict.len() + self.data.len() * 16);
+        let width = match &self.data {
+            NpyData::F64(_) | NpyData::I64(_) => 8,
+            NpyData::F32(_) | NpyData::I32(_) => 4,
+            NpyData::U8(_) => 1,
+            NpyData::C128(_) => 16,
+        };
+        out.reserve(10 + dict.len() + self.data.len() * width);
         out.extend_from_slice(b"\x93NUMPY\x01\x00");
         out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
         out.extend_from_slice(dict.as_bytes());
+        // Each element's little-endian bytes into a pre-sized tail (one pass the compiler
+        // turns into a plain copy on little-endian targets).
+        fn put<const W: usize, X: Copy>(out: &mut Vec<u8>, v: &[X], f: impl Fn(X) -> [u8; W]) {
+            let start = out.len();
+            out.resize(start + v.len() * W, 0);
+            for (dst, &x) in out[start..].chunks_exact_mut(W).zip(v) {
+                dst.copy_from_slice(&f(x));
+            }
+        }
         match &self.data {
-            NpyData::F64(v) => v
-                .iter()
-                .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-            NpyData::F32(v) => v
-                .iter()
-                .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-            NpyData::I64(v) => v
-                .iter()
-                .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-            NpyData::I32(v) => v
-                .iter()
-                .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            NpyData::F64(v) => put(out, v, f64::to_le_bytes),
+            NpyData::F32(v) => put(out, v, f32::to_le_bytes),
+            NpyData::I64(v) => put(out, v, i64::to_le_bytes),
+            NpyData::I32(v) => put(out, v, i32::to_le_bytes),
             NpyData::U8(v) => out.extend_from_slice(v),
-            NpyData::C128(v) => v.iter().for_each(|x| {
-                out.extend_from_slice(&x.re.to_le_bytes());
-                out.extend_from_slice(&x.im.to_le_bytes());
+            NpyData::C128(v) => put(out, v, |x: Complex64| {
+                let mut b = [0u8; 16];
+                b[..8].copy_from_slice(&x.re.to_le_bytes());
+                b[8..].copy_from_slice(&x.im.to_le_bytes());
+                b
             }),
         }
-        out
     }
 
     /// Parses `.npy` bytes.

@@ -81,25 +81,29 @@ impl NpzWriter {
         Self::default()
     }
 
+    /// An empty archive with room for about `bytes` of array data, so that adding that
+    /// much never moves the archive.
+    pub fn with_capacity(bytes: usize) -> Self {
+        NpzWriter {
+            out: Vec::with_capacity(bytes),
+            ..Self::default()
+        }
+    }
+
     /// Adds `array` under `name` (stored as `name.npy`).
     pub fn add(&mut self, name: &str, array: &NpyArray) -> Result<()> {
-        let data = array.to_bytes();
         let fname = alloc::format!("{name}.npy");
-        if data.len() > u32::MAX as usize - 1
-            || self.out.len() + data.len() > u32::MAX as usize - 1
-            || self.entries == u16::MAX
-        {
+        if self.entries == u16::MAX {
             return Err(Error::LimitExceeded {
-                what: "bytes in an npz archive (ZIP64 is not written)",
-                limit: u32::MAX as usize,
-                requested: self.out.len() + data.len(),
+                what: "arrays in an npz archive (ZIP64 is not written)",
+                limit: u16::MAX as usize,
+                requested: self.entries as usize + 1,
             });
         }
-        let crc = crc32(&data);
-        let offset = self.out.len() as u32;
-        let size = data.len() as u32;
+        // The local header is written with the CRC and sizes left zero, the data straight
+        // after it (no intermediate copy), then the three fields are filled in.
+        let offset = self.out.len();
         let n = fname.len() as u16;
-        // Local file header.
         let local: [&[u8]; 11] = [
             &0x0403_4b50u32.to_le_bytes(),
             &20u16.to_le_bytes(),   // version needed
@@ -107,9 +111,9 @@ impl NpzWriter {
             &0u16.to_le_bytes(),    // method: stored
             &0u16.to_le_bytes(),    // time
             &0x21u16.to_le_bytes(), // date 1980-01-01
-            &crc.to_le_bytes(),
-            &size.to_le_bytes(),
-            &size.to_le_bytes(),
+            &0u32.to_le_bytes(),    // CRC-32 (filled in below)
+            &0u32.to_le_bytes(),    // compressed size (filled in below)
+            &0u32.to_le_bytes(),    // size (filled in below)
             &n.to_le_bytes(),
             &0u16.to_le_bytes(),
         ];
@@ -117,7 +121,23 @@ impl NpzWriter {
             self.out.extend_from_slice(p);
         }
         self.out.extend_from_slice(fname.as_bytes());
-        self.out.extend_from_slice(&data);
+        let data_start = self.out.len();
+        array.write_to(&mut self.out);
+        let len = self.out.len() - data_start;
+        if len > u32::MAX as usize - 1 || self.out.len() > u32::MAX as usize - 1 {
+            self.out.truncate(offset);
+            return Err(Error::LimitExceeded {
+                what: "bytes in an npz archive (ZIP64 is not written)",
+                limit: u32::MAX as usize,
+                requested: offset + (fname.len() + 30) + len,
+            });
+        }
+        let crc = crc32(&self.out[data_start..]);
+        let size = len as u32;
+        self.out[offset + 14..offset + 18].copy_from_slice(&crc.to_le_bytes());
+        self.out[offset + 18..offset + 22].copy_from_slice(&size.to_le_bytes());
+        self.out[offset + 22..offset + 26].copy_from_slice(&size.to_le_bytes());
+        let offset = offset as u32;
         let central: [&[u8]; 17] = [
             &0x0201_4b50u32.to_le_bytes(),
             &20u16.to_le_bytes(), // made by

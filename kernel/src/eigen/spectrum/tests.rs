@@ -308,7 +308,11 @@ fn interior_shift_matches_dense_and_the_shift_below() {
     let (_, neg) = factor_at(&sym, &l, &m, sigma0, eps).unwrap();
     assert_eq!(neg, 0);
     let scale = tr_a / m.iter().sum::<f64>();
-    let (values, vecs, _) = solve_split(&sym, &l, &m, k, eps, sigma0, scale, &p).unwrap();
+    let (values, vecs, _, counted) = solve_split(&sym, &l, &m, k, eps, sigma0, scale, &p).unwrap();
+    // The inertia count made beside the residual check lies above every pair found and
+    // counts them all.
+    let (c, below) = counted.unwrap();
+    assert!(values.iter().all(|&v| v <= c) && below == k, "{c} {below}");
     let d = dense_gen(&l, eps, &m);
     for j in 0..k {
         assert!(
@@ -329,7 +333,7 @@ fn interior_shift_matches_dense_and_the_shift_below() {
         },
         ..p
     };
-    let (values2, vecs2, _) = solve_split(&sym, &l, &m, k, eps, sigma0, scale, &p2).unwrap();
+    let (values2, vecs2, _, _) = solve_split(&sym, &l, &m, k, eps, sigma0, scale, &p2).unwrap();
     assert_eq!(values, values2);
     assert_eq!(vecs, vecs2);
     for i in 0..k {
