@@ -71,8 +71,10 @@ pub struct SpectrumParams {
     pub interior_shift: bool,
     /// Lanczos settings.
     pub lanczos: LanczosParams,
-    /// Threads the solver may use (1: the caller's only; 2 shares the Rayleigh–Ritz
-    /// refinement and the residual checks between two, with the `parallel` feature).
+    /// Threads the solver may use (1: the caller's only; with the `parallel` feature, 2
+    /// shares the Rayleigh–Ritz refinement, the residual checks and the Lanczos runs'
+    /// final products between two, and makes the completeness check's inertia count beside
+    /// the residual check; the results are the same bits either way).
     pub threads: usize,
 }
 
