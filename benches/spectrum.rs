@@ -54,15 +54,17 @@ fn main() {
     let mut x = vec![1.0; n * block];
     let mut y = vec![0.0; n * block];
     let mut w = vec![0.0; op.work_len(block)];
-    let t = Instant::now();
-    for _ in 0..10 {
-        op.apply(&x, &mut y, block, &mut w).unwrap();
-        x.copy_from_slice(&y);
+    // Best of 7 batches of 20 (the machine's speed drifts).
+    let mut best = f64::INFINITY;
+    for _ in 0..7 {
+        let t = Instant::now();
+        for _ in 0..20 {
+            op.apply(&x, &mut y, block, &mut w).unwrap();
+            x.copy_from_slice(&y);
+        }
+        best = best.min(t.elapsed().as_secs_f64() / (20 * block) as f64);
     }
-    println!(
-        "OP apply          {:.6} s per vector (block {block})",
-        t.elapsed().as_secs_f64() / (10 * block) as f64
-    );
+    println!("OP apply          {best:.6} s per vector (block {block}, best of 7 × 20)");
     let mut sp = SpectrumParams::diffusionnet(k);
     sp.lanczos.block = block;
     // Best of three, one and two threads interleaved (the machine's speed drifts).
