@@ -353,10 +353,10 @@ fn solve_split<T: Scalar<Real = f64>>(
     // A case this path does not suit (e.g. eigenvalues far below σ, whose θ are tiny) must
     // not cost hundreds of restarts before the fallback.
     lp.max_restarts = lp.max_restarts.min(SPLIT_MAX_RESTARTS);
-    // The Rayleigh–Ritz step below removes what a tighter tolerance would: stopping at
-    // 1e-11 saves the restarts that the indefinite solves' rounding floor otherwise costs
-    // when σ lies close to an eigenvalue (20k-vertex FAUST_r: 18 restarts at 1e-13, none at
-    // 1e-11, same residuals after the step).
+    // Stopping at 1e-11 saves the restarts that the indefinite solves' rounding floor
+    // otherwise costs when σ lies close to an eigenvalue (20k-vertex FAUST_r: 18 restarts
+    // at 1e-13, none at 1e-11); the true residuals are checked below, and pairs over the
+    // bound are polished or refined.
     lp.tol = lp.tol.max(SPLIT_TOL);
     let (theta, vecs, r) = run_lanczos(&op, mass, k, &lp, &[])?;
     let approx: Vec<f64> = theta.iter().map(|&t| sigma + 1.0 / t).collect();
@@ -475,17 +475,33 @@ fn ascending<T: Scalar<Real = f64>>(
     n: usize,
     r: usize,
 ) -> (Vec<f64>, Vec<T>, usize) {
+    let k = values.len();
+    let (values, vecs) = smallest(&values, &vecs, n, k, false);
+    (values, vecs, r)
+}
+
+/// The `k` smallest pairs (by value, or by magnitude with `by_magnitude`) of column-major
+/// `vecs`, in ascending order of value; ties keep their order.
+fn smallest<T: Scalar<Real = f64>>(
+    values: &[f64],
+    vecs: &[T],
+    n: usize,
+    k: usize,
+    by_magnitude: bool,
+) -> (Vec<f64>, Vec<T>) {
+    let cmp = |x: f64, y: f64| x.partial_cmp(&y).unwrap_or(core::cmp::Ordering::Equal);
     let mut idx: Vec<usize> = (0..values.len()).collect();
-    idx.sort_by(|&x, &y| {
-        values[x]
-            .partial_cmp(&values[y])
-            .unwrap_or(core::cmp::Ordering::Equal)
-    });
-    let mut out = Vec::with_capacity(vecs.len());
+    if by_magnitude {
+        idx.sort_by(|&x, &y| cmp(libm::fabs(values[x]), libm::fabs(values[y])));
+        idx.truncate(k);
+    }
+    idx.sort_by(|&x, &y| cmp(values[x], values[y]));
+    idx.truncate(k);
+    let mut out = Vec::with_capacity(n * idx.len());
     for &q in &idx {
         out.extend_from_slice(&vecs[q * n..(q + 1) * n]);
     }
-    (idx.iter().map(|&q| values[q]).collect(), out, r)
+    (idx.iter().map(|&q| values[q]).collect(), out)
 }
 
 /// Residual bound the computed pairs are checked against (see [`accuracy`]'s measure).
@@ -623,21 +639,7 @@ fn complete_by_inertia<T: Scalar<Real = f64>>(
             values.push(sigma0 + 1.0 / t);
             vecs.extend_from_slice(&v[q * n..(q + 1) * n]);
         }
-        // Keep the k smallest.
-        let mut idx: Vec<usize> = (0..values.len()).collect();
-        idx.sort_by(|&x, &y| {
-            values[x]
-                .partial_cmp(&values[y])
-                .unwrap_or(core::cmp::Ordering::Equal)
-        });
-        idx.truncate(k);
-        let nv: Vec<f64> = idx.iter().map(|&q| values[q]).collect();
-        let mut nvec = Vec::with_capacity(n * k);
-        for &q in &idx {
-            nvec.extend_from_slice(&vecs[q * n..(q + 1) * n]);
-        }
-        values = nv;
-        vecs = nvec;
+        (values, vecs) = smallest(&values, &vecs, n, k, false);
     }
     Ok((values, vecs, restarts))
 }
@@ -653,26 +655,14 @@ fn finish<T: Scalar<Real = f64>>(
     restarts: usize,
     eps: f64,
 ) -> Result<(Vec<f64>, Vec<T>, usize, f64)> {
-    let mut idx: Vec<usize> = (0..values.len()).collect();
-    let cmp = |x: f64, y: f64| x.partial_cmp(&y).unwrap_or(core::cmp::Ordering::Equal);
-    if nearest_zero {
-        idx.sort_by(|&x, &y| cmp(libm::fabs(values[x]), libm::fabs(values[y])));
-        idx.truncate(k);
-    }
-    idx.sort_by(|&x, &y| cmp(values[x], values[y]));
-    idx.truncate(k);
-    if idx.len() < k {
+    let (values, out) = smallest(&values, &vecs, n, k, nearest_zero);
+    if values.len() < k {
         return Err(Error::NoConvergence {
             wanted: k,
-            converged: idx.len(),
+            converged: values.len(),
             iterations: restarts,
         });
     }
-    let mut out = alloc::vec![T::ZERO; n * k];
-    for (c, &q) in idx.iter().enumerate() {
-        out[c * n..(c + 1) * n].copy_from_slice(&vecs[q * n..(q + 1) * n]);
-    }
-    let values: Vec<f64> = idx.iter().map(|&q| values[q]).collect();
     if values.iter().any(|v| !v.is_finite()) {
         return Err(Error::NonFiniteResult {
             what: "eigenvalues",
