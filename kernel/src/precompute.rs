@@ -5,26 +5,32 @@
 
 use alloc::vec::Vec;
 
-use crate::eigen::{generalized_smallest, SpectrumParams};
+use crate::eigen::{generalized_smallest_with, SpectrumParams};
 use crate::error::Result;
 use crate::geometry::ShapeOperators;
 use crate::io::shape_npz::ShapeData;
 use crate::mesh::TriMesh;
+use crate::sparse::LdltSymbolic;
 
 /// Operators and spectra of a (cleaned, normalised) mesh.
 pub fn precompute(mesh: &TriMesh, k: usize, kq: usize) -> Result<ShapeData> {
     let ops = ShapeOperators::compute(mesh)?;
     let n = mesh.n_vertices();
-    let e = generalized_smallest(
+    // The two Laplacians share their pattern (the edge graph and the diagonal), hence one
+    // LDLᴴ analysis (ordering, elimination tree, column counts).
+    let analysis = LdltSymbolic::new(&ops.laplacian)?;
+    let e = generalized_smallest_with(
         &ops.laplacian,
         &ops.mass,
         &SpectrumParams::diffusionnet(k.min(n)),
+        Some(&analysis),
     )?;
     let (cevals, cevecs, grad_c) = if kq > 0 {
-        let c = generalized_smallest(
+        let c = generalized_smallest_with(
             &ops.connection_laplacian,
             &ops.mass_voronoi,
             &SpectrumParams::connection(kq.min(n)),
+            Some(&analysis),
         )?;
         (c.values, c.vectors, Some(ops.grad_complex.clone()))
     } else {

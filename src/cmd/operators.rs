@@ -3,12 +3,12 @@
 
 use crate::load::load;
 use crate::npz_out::{csr, dense, ToNpy};
-use duofm_kernel::eigen::{generalized_smallest, EigenPairs, SpectrumParams};
+use duofm_kernel::eigen::{generalized_smallest_with, EigenPairs, SpectrumParams};
 use duofm_kernel::geometry::ShapeOperators;
 use duofm_kernel::io::npy::NpyData;
 use duofm_kernel::io::npz::NpzWriter;
 use duofm_kernel::scalar::Scalar;
-use duofm_kernel::sparse::Csr;
+use duofm_kernel::sparse::{Csr, LdltSymbolic};
 use std::path::Path;
 use std::time::Instant;
 
@@ -42,6 +42,13 @@ pub fn precompute_npz(
     // thread as soon as they exist, while a second thread computes the other operators,
     // the connection Laplacian's spectrum and the archive's operator arrays.
     let (lap, mass) = ShapeOperators::laplacian_and_mass(&l.mesh).map_err(at)?;
+    // One LDLᴴ analysis serves both Laplacians (the connection Laplacian has L's pattern:
+    // the edge graph and the diagonal; the solver checks and makes its own otherwise).
+    let analysis = if k > 0 || kq > 0 {
+        Some(LdltSymbolic::new(&lap).map_err(at)?)
+    } else {
+        None
+    };
     let n = l.mesh.n_vertices();
     let name = path.display();
     // Meshes of this size take about a second or more per spectrum: say what is happening.
@@ -62,6 +69,7 @@ pub fn precompute_npz(
                 &ops.connection_laplacian,
                 &ops.mass_voronoi,
                 p,
+                analysis.as_ref(),
                 slow,
             )
         });
@@ -74,7 +82,7 @@ pub fn precompute_npz(
         let other = sc.spawn(other);
         let real = pk
             .as_ref()
-            .map(|p| solve("Laplacian", &lap, &mass, p, slow));
+            .map(|p| solve("Laplacian", &lap, &mass, p, analysis.as_ref(), slow));
         let other = other
             .join()
             .unwrap_or_else(|_| Err("operators: worker thread panicked".into()));
@@ -190,6 +198,7 @@ fn solve<T: Scalar<Real = f64>>(
     a: &Csr<T>,
     mass: &[f64],
     p: &SpectrumParams,
+    analysis: Option<&LdltSymbolic>,
     announce: bool,
 ) -> Result<(EigenPairs<T>, f64), String> {
     if announce {
@@ -200,7 +209,8 @@ fn solve<T: Scalar<Real = f64>>(
         );
     }
     let t = Instant::now();
-    let e = generalized_smallest(a, mass, p).map_err(|e| format!("{what} spectrum: {e}"))?;
+    let e = generalized_smallest_with(a, mass, p, analysis)
+        .map_err(|e| format!("{what} spectrum: {e}"))?;
     Ok((e, t.elapsed().as_secs_f64()))
 }
 

@@ -19,5 +19,7 @@ pub mod spectrum;
 
 pub use lanczos::{lanczos_largest, lanczos_req, LanczosInfo, LanczosParams, LinOp, Which};
 pub use shift_invert::ShiftInvert;
-pub use spectrum::{accuracy, generalized_smallest, EigenPairs, SpectrumParams};
+pub use spectrum::{
+    accuracy, generalized_smallest, generalized_smallest_with, EigenPairs, SpectrumParams,
+};
 pub(crate) mod kernels;

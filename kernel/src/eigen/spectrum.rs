@@ -727,9 +727,13 @@ fn solve_connected<T: Scalar<Real = f64>>(
     mass: &[f64],
     k: usize,
     p: &SpectrumParams,
+    analysis: Option<&LdltSymbolic>,
 ) -> Result<(Vec<f64>, Vec<T>, usize, f64)> {
     let n = a.nrows();
-    let sym = LdltSymbolic::new(a)?;
+    let sym = match analysis {
+        Some(s) if s.fits(a) => s.clone(),
+        _ => LdltSymbolic::new(a)?,
+    };
     let tr_a: f64 = (0..n)
         .map(|i| a.get(i, i).map(|x| x.re()).unwrap_or(0.0))
         .sum();
@@ -827,6 +831,19 @@ pub fn generalized_smallest<T: Scalar<Real = f64>>(
     mass: &[f64],
     params: &SpectrumParams,
 ) -> Result<EigenPairs<T>> {
+    generalized_smallest_with(a, mass, params, None)
+}
+
+/// [`generalized_smallest`] reusing an LDLᴴ analysis made beforehand (for example on
+/// another thread, or for another matrix with the same pattern: a mesh's Laplacian and
+/// connection Laplacian). It is used when it [`fits`](LdltSymbolic::fits) `a` and `a` is
+/// connected, and ignored otherwise; the results are the same as without it.
+pub fn generalized_smallest_with<T: Scalar<Real = f64>>(
+    a: &Csr<T>,
+    mass: &[f64],
+    params: &SpectrumParams,
+    analysis: Option<&LdltSymbolic>,
+) -> Result<EigenPairs<T>> {
     let n = a.nrows();
     if a.ncols() != n || mass.len() != n {
         return Err(Error::ShapeMismatch {
@@ -887,7 +904,8 @@ pub fn generalized_smallest<T: Scalar<Real = f64>>(
                 rows.iter().map(|&i| mass[i]).collect(),
             )
         };
-        let (vals, vecs, r, eps) = solve_connected(&sub, &subm, kc, params)?;
+        let reuse = if ncomp == 1 { analysis } else { None };
+        let (vals, vecs, r, eps) = solve_connected(&sub, &subm, kc, params, reuse)?;
         restarts += r;
         eps_used = eps_used.max(eps);
         for (q, &l) in vals.iter().enumerate() {

@@ -420,3 +420,45 @@ fn polishing_one_complex_vector() {
     // Several complex vectors are refused (the small Gram matrices are formed real).
     assert!(crate::eigen::refine::refine(&op, &lc, 0.0, &mv, &keep[..2 * n], 2, &[], 1).is_err());
 }
+
+#[test]
+fn a_shared_analysis_gives_the_same_pairs() {
+    // The Laplacian and the connection Laplacian of a mesh share their pattern: one
+    // analysis fits both, gives the very same results, and one of another pattern (or a
+    // matrix in several components) is not used.
+    let mesh = icosphere(2);
+    let l = cotan_laplacian(&mesh, COTAN_DENOM_EPS);
+    let m = mass_lumped(&mesh);
+    let lc = connection_laplacian(&mesh, &polar_coordinates(&mesh, None));
+    let mv = mass_voronoi(&mesh);
+    let analysis = LdltSymbolic::new(&l).unwrap();
+    assert!(analysis.fits(&l) && analysis.fits(&lc));
+    let pr = SpectrumParams::diffusionnet(20);
+    let pc = SpectrumParams::connection(20);
+    let r0 = generalized_smallest(&l, &m, &pr).unwrap();
+    let r1 = generalized_smallest_with(&l, &m, &pr, Some(&analysis)).unwrap();
+    assert_eq!(r0, r1);
+    let c0 = generalized_smallest(&lc, &mv, &pc).unwrap();
+    let c1 = generalized_smallest_with(&lc, &mv, &pc, Some(&analysis)).unwrap();
+    assert_eq!(c0, c1);
+    // Another pattern: refused by `fits`, and the solver makes its own analysis.
+    let other = icosphere(1);
+    let lo = cotan_laplacian(&other, COTAN_DENOM_EPS);
+    let mo = mass_lumped(&other);
+    assert!(!analysis.fits(&lo));
+    let o0 = generalized_smallest(&lo, &mo, &pr).unwrap();
+    let o1 = generalized_smallest_with(&lo, &mo, &pr, Some(&analysis)).unwrap();
+    assert_eq!(o0, o1);
+    // Same size, different pattern: the edge from vertex 0 to its last neighbour dropped.
+    let far = *l.row(0).0.last().unwrap();
+    let mut t = crate::sparse::Triplets::new(l.nrows(), l.ncols());
+    for i in 0..l.nrows() {
+        let (c, v) = l.row(i);
+        for (&j, &x) in c.iter().zip(v) {
+            if (i, j) != (0, far) && (i, j) != (far, 0) {
+                t.push(i, j, x);
+            }
+        }
+    }
+    assert!(!analysis.fits(&t.into_csr()));
+}

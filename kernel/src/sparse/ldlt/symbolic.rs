@@ -21,6 +21,26 @@ pub struct LdltSymbolic {
     pub(crate) parent: Vec<usize>,
     /// Column pointers of `L` (`n + 1`).
     pub(crate) col_ptr: Vec<usize>,
+    /// Fingerprint of the pattern analysed ([`pattern_fingerprint`]).
+    pattern: u64,
+}
+
+/// A 64-bit fingerprint (FNV-1a over the words) of a matrix's shape and pattern.
+fn pattern_fingerprint<T: Scalar>(a: &Csr<T>) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |x: usize| {
+        h ^= x as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    };
+    eat(a.nrows());
+    eat(a.ncols());
+    for &p in a.indptr() {
+        eat(p);
+    }
+    for &j in a.indices() {
+        eat(j);
+    }
+    h
 }
 
 impl LdltSymbolic {
@@ -87,6 +107,7 @@ impl LdltSymbolic {
             pinv,
             parent,
             col_ptr,
+            pattern: pattern_fingerprint(a),
         })
     }
 
@@ -97,6 +118,13 @@ impl LdltSymbolic {
     /// Number of stored entries of `L` (strictly lower part).
     pub fn nnz_l(&self) -> usize {
         self.col_ptr[self.n]
+    }
+    /// Whether this analysis was made for a matrix with the pattern of `a` (same size,
+    /// same stored positions; compared by a 64-bit fingerprint), so that it can be reused
+    /// for `a` (values are not looked at: a real and a complex matrix on the same mesh
+    /// share one analysis).
+    pub fn fits<T: Scalar>(&self, a: &Csr<T>) -> bool {
+        a.nrows() == self.n && a.ncols() == self.n && pattern_fingerprint(a) == self.pattern
     }
     /// The ordering, `perm[new] = old`.
     pub fn perm(&self) -> &[usize] {
