@@ -75,8 +75,18 @@ pub fn precompute_npz(
         });
         // Room for the spectra too: appending them then never moves the archive.
         let spectra = n * (k.min(n) * 8 + kq.min(n) * 16) + (k + kq) * 8 + 4096;
-        let w = operator_arrays(&l, &ops, spectra)?;
-        Ok((w, t_ops, complex))
+        let mut w = operator_arrays(&l, &ops, spectra)?;
+        // The connection spectrum goes into the archive here, while the Laplacian's may
+        // still be running.
+        let t_complex = match complex {
+            Some(r) => {
+                let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
+                add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
+                Some(t)
+            }
+            None => None,
+        };
+        Ok((w, t_ops, t_complex))
     };
     let (real, other) = std::thread::scope(|sc| {
         let other = sc.spawn(other);
@@ -95,9 +105,7 @@ pub fn precompute_npz(
         add_pairs(&mut w, ["evals", "evecs"], n, e)?;
         stages.push(("spectrum", t));
     }
-    if let Some(r) = complex {
-        let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
-        add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
+    if let Some(t) = complex {
         stages.push(("connection spectrum", t));
     }
     let bytes = w.finish();
@@ -134,7 +142,7 @@ fn operator_arrays(
         + sparse(ops.connection_laplacian.nnz(), 16)
         + sparse(ops.grad_complex.nnz(), 16)
         + 16 * 1024;
-    let mut w = NpzWriter::with_capacity(bytes + extra);
+    let mut w = NpzWriter::with_capacity(bytes + extra).with_threads(2);
     let flat = |v: &[[f64; 3]]| NpyData::F64(v.iter().flatten().copied().collect());
     dense(&mut w, "vertices", vec![n, 3], flat(l.mesh.vertices()))?;
     dense(

@@ -67,12 +67,64 @@ pub fn crc32(data: &[u8]) -> u32 {
     c ^ 0xFFFF_FFFF
 }
 
+/// `a·b mod P` for polynomials over GF(2) in the reflected representation of
+/// [`crc32`] (bit 31 is `x⁰`).
+fn mul_mod_p(a: u32, mut b: u32) -> u32 {
+    let mut m = 1u32 << 31;
+    let mut p = 0u32;
+    while m != 0 {
+        if a & m != 0 {
+            p ^= b;
+        }
+        m >>= 1;
+        b = if b & 1 != 0 {
+            (b >> 1) ^ 0xEDB8_8320
+        } else {
+            b >> 1
+        };
+    }
+    p
+}
+
+/// `x^(8·bytes) mod P` (reflected), by squaring.
+fn x_pow_bytes(mut bytes: u64) -> u32 {
+    let mut p = 1u32 << 31; // x⁰
+    let mut sq = 1u32 << 23; // x⁸: one byte
+    while bytes != 0 {
+        if bytes & 1 != 0 {
+            p = mul_mod_p(sq, p);
+        }
+        sq = mul_mod_p(sq, sq);
+        bytes >>= 1;
+    }
+    p
+}
+
+/// The CRC-32 of `a ‖ b` from `crc32(a)`, `crc32(b)` and the length of `b` (the CRC is
+/// linear over GF(2): the first part's remainder is carried past `b`'s bits, as zlib's
+/// `crc32_combine`).
+pub fn crc32_combine(crc_a: u32, crc_b: u32, len_b: usize) -> u32 {
+    mul_mod_p(x_pow_bytes(len_b as u64), crc_a) ^ crc_b
+}
+
+/// [`crc32`] of a large buffer in two halves on two threads when `threads ≥ 2` (the
+/// `parallel` feature), combined with [`crc32_combine`]: the same value.
+pub fn crc32_threads(data: &[u8], threads: usize) -> u32 {
+    if threads < 2 || data.len() < (1 << 20) {
+        return crc32(data);
+    }
+    let (a, b) = data.split_at(data.len() / 2);
+    let (ca, cb) = crate::par::join(threads, || crc32(a), || crc32(b));
+    crc32_combine(ca, cb, b.len())
+}
+
 /// Builds an `.npz` archive in memory.
 #[derive(Default)]
 pub struct NpzWriter {
     out: Vec<u8>,
     central: Vec<u8>,
     entries: u16,
+    threads: usize,
 }
 
 impl NpzWriter {
@@ -88,6 +140,13 @@ impl NpzWriter {
             out: Vec::with_capacity(bytes),
             ..Self::default()
         }
+    }
+
+    /// Checksums large arrays on up to `threads` threads (see [`crc32_threads`]; the same
+    /// archive either way).
+    pub fn with_threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
+        self
     }
 
     /// Adds `array` under `name` (stored as `name.npy`).
@@ -132,7 +191,7 @@ impl NpzWriter {
                 requested: offset + (fname.len() + 30) + len,
             });
         }
-        let crc = crc32(&self.out[data_start..]);
+        let crc = crc32_threads(&self.out[data_start..], self.threads);
         let size = len as u32;
         self.out[offset + 14..offset + 18].copy_from_slice(&crc.to_le_bytes());
         self.out[offset + 18..offset + 22].copy_from_slice(&size.to_le_bytes());
@@ -303,6 +362,24 @@ mod tests {
     use super::*;
     use crate::io::npy::NpyData;
     use num_complex::Complex64;
+
+    #[test]
+    fn crc_combine_and_threads() {
+        let data: Vec<u8> = (0..3_000_000u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+            .collect();
+        let whole = crc32(&data);
+        for cut in [0, 1, 7, 8, 1000, 1 << 20, data.len() - 3, data.len()] {
+            let (a, b) = data.split_at(cut);
+            assert_eq!(
+                crc32_combine(crc32(a), crc32(b), b.len()),
+                whole,
+                "cut {cut}"
+            );
+        }
+        assert_eq!(crc32_threads(&data, 2), whole);
+        assert_eq!(crc32_threads(&data[..100], 2), crc32(&data[..100]));
+    }
 
     #[test]
     fn crc_known_value() {
