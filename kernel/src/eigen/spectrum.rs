@@ -556,39 +556,67 @@ fn pair_residuals<T: Scalar<Real = f64>>(
         .fold(0.0f64, f64::max);
     let floor = (1e-3 * lmax).max(1e-6 * rho).max(1e-300);
     let sum4 = |v: [f64; 4]| (v[0] + v[1]) + (v[2] + v[3]);
+    // Columns in chunks of `CH`, interleaved row-major, so that `A·X` is one sparse-times-
+    // dense product (each entry `a_ij` applied to a whole row of `X`) and the sums run
+    // across the chunk's columns; every column's sums are formed in the same order as for
+    // a single vector (four interleaved partial sums over the rows).
+    const CH: usize = 32;
     let part = |cols: core::ops::Range<usize>| -> (Vec<f64>, Vec<f64>) {
-        let mut y = alloc::vec![T::ZERO; n];
         let (mut lam_out, mut res_out) = (Vec::new(), Vec::new());
-        for j in cols {
-            let x = &vecs[j * n..(j + 1) * n];
-            if a.mul_vec(x, &mut y).is_err() {
-                lam_out.push(f64::NAN);
-                res_out.push(f64::INFINITY);
-                continue;
-            }
-            for i in 0..n {
-                y[i] += x[i].scale(eps);
-            }
-            let lam = match values {
-                Some(v) => v[j],
-                None => {
-                    let (mut num, mut den) = ([0.0f64; 4], [0.0f64; 4]);
-                    for i in 0..n {
-                        num[i % 4] += (x[i].conj() * y[i]).re();
-                        den[i % 4] += x[i].abs2() * mass[i];
-                    }
-                    sum4(num) / sum4(den)
+        let w_max = CH.min(cols.len());
+        let mut xr = alloc::vec![T::ZERO; n * w_max];
+        let mut yr = alloc::vec![T::ZERO; n * w_max];
+        let mut c0 = cols.start;
+        while c0 < cols.end {
+            let w = CH.min(cols.end - c0);
+            let (xr, yr) = (&mut xr[..n * w], &mut yr[..n * w]);
+            for c in 0..w {
+                let col = &vecs[(c0 + c) * n..(c0 + c + 1) * n];
+                for (i, &v) in col.iter().enumerate() {
+                    xr[i * w + c] = v;
                 }
-            };
-            let (mut r2, mut b2) = ([0.0f64; 4], [0.0f64; 4]);
-            for i in 0..n {
-                let mx = x[i].scale(mass[i]);
-                r2[i % 4] += (y[i] - mx.scale(lam)).abs2();
-                b2[i % 4] += mx.abs2();
             }
-            let res = libm::sqrt(sum4(r2) / sum4(b2).max(1e-300)) / libm::fabs(lam).max(floor);
-            lam_out.push(lam);
-            res_out.push(if res.is_nan() { f64::INFINITY } else { res });
+            // The shapes match by construction (n × w blocks of an n × n matrix).
+            let _ = a.mul_dense(xr, w, yr);
+            for (y, x) in yr.iter_mut().zip(xr.iter()) {
+                *y += x.scale(eps);
+            }
+            let mut lam = [0.0f64; CH];
+            match values {
+                Some(v) => lam[..w].copy_from_slice(&v[c0..c0 + w]),
+                None => {
+                    let (mut num, mut den) = ([[0.0f64; CH]; 4], [[0.0f64; CH]; 4]);
+                    for i in 0..n {
+                        let (x, y) = (&xr[i * w..(i + 1) * w], &yr[i * w..(i + 1) * w]);
+                        let (nu, de) = (&mut num[i % 4], &mut den[i % 4]);
+                        for c in 0..w {
+                            nu[c] += (x[c].conj() * y[c]).re();
+                            de[c] += x[c].abs2() * mass[i];
+                        }
+                    }
+                    for c in 0..w {
+                        let s = |a: &[[f64; CH]; 4]| sum4([a[0][c], a[1][c], a[2][c], a[3][c]]);
+                        lam[c] = s(&num) / s(&den);
+                    }
+                }
+            }
+            let (mut r2, mut b2) = ([[0.0f64; CH]; 4], [[0.0f64; CH]; 4]);
+            for i in 0..n {
+                let (x, y) = (&xr[i * w..(i + 1) * w], &yr[i * w..(i + 1) * w]);
+                let (r, b) = (&mut r2[i % 4], &mut b2[i % 4]);
+                for c in 0..w {
+                    let mx = x[c].scale(mass[i]);
+                    r[c] += (y[c] - mx.scale(lam[c])).abs2();
+                    b[c] += mx.abs2();
+                }
+            }
+            for c in 0..w {
+                let s = |a: &[[f64; CH]; 4]| sum4([a[0][c], a[1][c], a[2][c], a[3][c]]);
+                let res = libm::sqrt(s(&r2) / s(&b2).max(1e-300)) / libm::fabs(lam[c]).max(floor);
+                lam_out.push(lam[c]);
+                res_out.push(if res.is_nan() { f64::INFINITY } else { res });
+            }
+            c0 += w;
         }
         (lam_out, res_out)
     };
