@@ -98,7 +98,9 @@ pub fn precompute_npz(
             .unwrap_or_else(|_| Err("operators: worker thread panicked".into()));
         (real, other)
     });
-    let (mut w, t_ops, complex) = other?;
+    let (w, t_ops, complex) = other?;
+    // Both threads are free now: the Laplacian's eigenvectors are checksummed on two.
+    let mut w = w.with_threads(2);
     let mut stages: Vec<(&str, f64)> = vec![("read+operators", t_ops)];
     if let Some(r) = real {
         let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
@@ -142,7 +144,7 @@ fn operator_arrays(
         + sparse(ops.connection_laplacian.nnz(), 16)
         + sparse(ops.grad_complex.nnz(), 16)
         + 16 * 1024;
-    let mut w = NpzWriter::with_capacity(bytes + extra).with_threads(2);
+    let mut w = NpzWriter::with_capacity(bytes + extra);
     let flat = |v: &[[f64; 3]]| NpyData::F64(v.iter().flatten().copied().collect());
     dense(&mut w, "vertices", vec![n, 3], flat(l.mesh.vertices()))?;
     dense(
