@@ -1,8 +1,10 @@
 //! Dense kernels of the Lanczos iteration on column-major blocks of vectors, processed in
 //! row chunks that stay in cache. On x86-64 with the `std` feature the CPU is queried at
 //! run time: real `f64` blocks of four vectors use AVX-512F kernels register-blocked over
-//! four basis columns where the CPU has them, other real blocks explicit AVX2+FMA kernels
-//! (four vectors per pass over a basis column), complex ones the portable code compiled
+//! four basis columns where the CPU has them and AVX2+FMA kernels register-blocked over
+//! two where it has not (an AMD EPYC without AVX-512, 5k-vertex FAUST_r, 128 pairs:
+//! `duofm spectrum` in all, median of 25 interleaved runs, 0.181 → 0.155 s), other real
+//! blocks explicit AVX2+FMA kernels (four vectors per pass over a basis column), complex ones the portable code compiled
 //! for AVX-512 or AVX2 ([`multiversion!`](crate::multiversion)); wasm32 with `simd128` has the same explicit
 //! kernels in `simd128` (one driver, [`project_blocks`] / [`subtract_blocks`], over both
 //! instruction sets' inner loops); everything else (and `no_std`) uses the portable code.
@@ -292,6 +294,7 @@ fn as_f64_mut<T: Scalar<Real = f64>>(x: &mut [T]) -> Option<&mut [f64]> {
 /// Explicit AVX2 + FMA kernels for real `f64` blocks.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 mod fma {
+    use super::CHUNK;
     use core::arch::x86_64::*;
 
     pub(super) fn available() -> bool {
@@ -383,6 +386,125 @@ mod fma {
         unsafe fn axpy4(a: *const f64, ys: [*mut f64; 4], coef: [f64; 4], ny: usize, len: usize) {
             // SAFETY: forwarded from the caller.
             unsafe { axpy4(a, ys, coef, ny, len) }
+        }
+    }
+
+    /// `h[i*4 + c] = V_iᵀ x_c` for `c < 4`, register-blocked over two basis columns: per
+    /// 4-row tile, 4 loads of the vectors and 2 of the basis feed 8 fused multiply-adds
+    /// into 8 accumulators (the [`dot4`] loop does 8 per 10 loads). An odd last column
+    /// runs [`dot4`].
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn project4(v: &[f64], n: usize, p: usize, x: &[f64], h: &mut [f64]) {
+        assert!(v.len() >= p * n && x.len() >= 4 * n && h.len() >= 4 * p);
+        h[..4 * p].fill(0.0);
+        let p2 = p - p % 2;
+        let mut r0 = 0;
+        while r0 < n {
+            let len = (n - r0).min(CHUNK);
+            let tiles = len - len % 4;
+            let xs: [*const f64; 4] = core::array::from_fn(|c| x[c * n + r0..].as_ptr());
+            let mut i = 0;
+            while i < p2 {
+                let vs: [*const f64; 2] = core::array::from_fn(|t| v[(i + t) * n + r0..].as_ptr());
+                // SAFETY: rows r0..r0+len of every column are in bounds (checked above).
+                unsafe {
+                    let mut acc = [[_mm256_setzero_pd(); 4]; 2];
+                    let mut r = 0;
+                    while r < tiles {
+                        let xv: [__m256d; 4] =
+                            core::array::from_fn(|c| _mm256_loadu_pd(xs[c].add(r)));
+                        for t in 0..2 {
+                            let a = _mm256_loadu_pd(vs[t].add(r));
+                            for c in 0..4 {
+                                acc[t][c] = _mm256_fmadd_pd(a, xv[c], acc[t][c]);
+                            }
+                        }
+                        r += 4;
+                    }
+                    for t in 0..2 {
+                        for c in 0..4 {
+                            let mut s = hsum(acc[t][c]);
+                            for q in tiles..len {
+                                s += *vs[t].add(q) * *xs[c].add(q);
+                            }
+                            h[(i + t) * 4 + c] += s;
+                        }
+                    }
+                }
+                i += 2;
+            }
+            if p2 < p {
+                let mut out = [0.0; 4];
+                // SAFETY: as above; the caller vouches for the instructions.
+                unsafe { dot4(v[p2 * n + r0..].as_ptr(), xs, 4, len, &mut out) };
+                for c in 0..4 {
+                    h[p2 * 4 + c] += out[c];
+                }
+            }
+            r0 += len;
+        }
+    }
+
+    /// `x_c −= Σ_i V_i h[i*4 + c]` for `c < 4`, register-blocked over two basis columns:
+    /// per 4-row tile, each vector is loaded and stored once for 8 fused multiply-adds
+    /// with the 8 coefficients held in registers (the [`axpy4`] loop stores every vector
+    /// once per column). An odd last column runs [`axpy4`].
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn subtract4(v: &[f64], n: usize, p: usize, h: &[f64], x: &mut [f64]) {
+        assert!(v.len() >= p * n && x.len() >= 4 * n && h.len() >= 4 * p);
+        let p2 = p - p % 2;
+        let xp = x.as_mut_ptr();
+        let mut r0 = 0;
+        while r0 < n {
+            let len = (n - r0).min(CHUNK);
+            let tiles = len - len % 4;
+            let mut i = 0;
+            while i < p2 {
+                let vs: [*const f64; 2] = core::array::from_fn(|t| v[(i + t) * n + r0..].as_ptr());
+                // SAFETY: as in `project4`; `x` and `v` are distinct slices.
+                unsafe {
+                    let k: [[__m256d; 4]; 2] = core::array::from_fn(|t| {
+                        core::array::from_fn(|c| _mm256_set1_pd(h[(i + t) * 4 + c]))
+                    });
+                    let mut r = 0;
+                    while r < tiles {
+                        let a: [__m256d; 2] =
+                            core::array::from_fn(|t| _mm256_loadu_pd(vs[t].add(r)));
+                        for c in 0..4 {
+                            let y = xp.add(c * n + r0 + r);
+                            let mut acc = _mm256_loadu_pd(y);
+                            for t in 0..2 {
+                                acc = _mm256_fnmadd_pd(a[t], k[t][c], acc);
+                            }
+                            _mm256_storeu_pd(y, acc);
+                        }
+                        r += 4;
+                    }
+                    for q in tiles..len {
+                        for c in 0..4 {
+                            let y = xp.add(c * n + r0 + q);
+                            for t in 0..2 {
+                                *y -= *vs[t].add(q) * h[(i + t) * 4 + c];
+                            }
+                        }
+                    }
+                }
+                i += 2;
+            }
+            if p2 < p {
+                // SAFETY: c·n + r0 + len ≤ 4·n ≤ x.len() (asserted above).
+                let ys: [*mut f64; 4] = core::array::from_fn(|c| unsafe { xp.add(c * n + r0) });
+                let coef: [f64; 4] = core::array::from_fn(|c| -h[p2 * 4 + c]);
+                // SAFETY: as above.
+                unsafe { axpy4(v[p2 * n + r0..].as_ptr(), ys, coef, 4, len) };
+            }
+            r0 += len;
         }
     }
 
@@ -675,6 +797,10 @@ pub(crate) fn project<T: Scalar<Real = f64>>(
                 // SAFETY: AVX-512F is available (checked at run time).
                 return unsafe { avx512::project4(vf, n, p, xf, hf) };
             }
+            if b == 4 && fma::available() {
+                // SAFETY: AVX2 and FMA are available (checked at run time).
+                return unsafe { fma::project4(vf, n, p, xf, hf) };
+            }
             if fma::available() {
                 // SAFETY: AVX2 and FMA are available (checked at run time).
                 return unsafe { fma::project(vf, n, p, xf, b, hf) };
@@ -704,6 +830,10 @@ pub(crate) fn subtract<T: Scalar<Real = f64>>(
             if b == 4 && avx512::available() {
                 // SAFETY: AVX-512F is available (checked at run time).
                 return unsafe { avx512::subtract4(vf, n, p, hf, xf) };
+            }
+            if b == 4 && fma::available() {
+                // SAFETY: AVX2 and FMA are available (checked at run time).
+                return unsafe { fma::subtract4(vf, n, p, hf, xf) };
             }
             if fma::available() {
                 // SAFETY: AVX2 and FMA are available (checked at run time).
@@ -799,6 +929,48 @@ mod tests {
                                 "subtract n={n} p={p} b={b}"
                             );
                         }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The AVX2 kernels for blocks of four, which a CPU with AVX-512 never reaches through
+    /// [`project`]/[`subtract`], against the plain definition (odd column counts and row
+    /// counts off the 4-row tiles and the row chunks included).
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    #[test]
+    fn avx2_blocks_of_four_match_the_definition() {
+        if !fma::available() {
+            return;
+        }
+        for &n in &[1usize, 3, 4, 257, 517] {
+            for &p in &[0usize, 1, 2, 7, 12] {
+                let v = data(p * n, 3 + n as u64);
+                let x = data(4 * n, 5 + p as u64);
+                let mut h = alloc::vec![0.0; 4 * p];
+                // SAFETY: AVX2 and FMA are available (checked above).
+                unsafe { fma::project4(&v, n, p, &x, &mut h) };
+                for i in 0..p {
+                    for c in 0..4 {
+                        let want: f64 = (0..n).map(|r| v[i * n + r] * x[c * n + r]).sum();
+                        assert!(
+                            (h[i * 4 + c] - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                            "project4 n={n} p={p}"
+                        );
+                    }
+                }
+                let mut y = x.clone();
+                // SAFETY: as above.
+                unsafe { fma::subtract4(&v, n, p, &h, &mut y) };
+                for c in 0..4 {
+                    for r in 0..n {
+                        let want =
+                            x[c * n + r] - (0..p).map(|i| v[i * n + r] * h[i * 4 + c]).sum::<f64>();
+                        assert!(
+                            (y[c * n + r] - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                            "subtract4 n={n} p={p}"
+                        );
                     }
                 }
             }
