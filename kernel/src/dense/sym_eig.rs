@@ -223,6 +223,41 @@ fn hypot(x: f64, y: f64) -> f64 {
     }
 }
 
+/// `(x, y) ← (c·x − s·y, s·x + c·y)` elementwise (indexed over one length, so that the
+/// loop vectorises; the iterator form compiled to scalar code).
+#[inline(always)]
+fn rotate(x: &mut [f64], y: &mut [f64], c: f64, s: f64) {
+    let len = x.len().min(y.len());
+    let (x, y) = (&mut x[..len], &mut y[..len]);
+    for k in 0..len {
+        let (v, h) = (x[k], y[k]);
+        y[k] = s * v + c * h;
+        x[k] = c * v - s * h;
+    }
+}
+
+/// [`rotate`] with `(c1, s1)` on rows `(x1, x2)` and then with `(c0, s0)` on `(x0, x1)`,
+/// in one pass (the same operations on every element in the same order as two calls).
+#[inline(always)]
+fn rotate_pair(
+    x0: &mut [f64],
+    x1: &mut [f64],
+    x2: &mut [f64],
+    (c1, s1): (f64, f64),
+    (c0, s0): (f64, f64),
+) {
+    let len = x0.len().min(x1.len()).min(x2.len());
+    let (x0, x1, x2) = (&mut x0[..len], &mut x1[..len], &mut x2[..len]);
+    for k in 0..len {
+        let (v1, y2) = (x1[k], x2[k]);
+        x2[k] = s1 * v1 + c1 * y2;
+        let y1 = c1 * v1 - s1 * y2;
+        let v0 = x0[k];
+        x1[k] = s0 * v0 + c0 * y1;
+        x0[k] = c0 * v0 - s0 * y1;
+    }
+}
+
 /// Implicit QL on the tridiagonal `(d, e)`, accumulating into `vt`, which holds the
 /// eigenvector matrix transposed (row `i` of `vt` is column `i` of `V`).
 #[inline(always)]
@@ -278,6 +313,10 @@ fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
                 let el1 = e[l + 1];
                 let mut s = 0.0;
                 let mut s2 = 0.0;
+                // The rotation of rows (i, i+1) is applied together with the next one, of
+                // rows (i−1, i): one pass over three rows instead of two over two each (the
+                // same operations on every element in the same order, so the same bits).
+                let mut pending: Option<(usize, f64, f64)> = None;
                 for i in (l..m).rev() {
                     c3 = c2;
                     c2 = c;
@@ -290,15 +329,20 @@ fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
                     c = p / r;
                     p = c * d[i] - s * g;
                     d[i + 1] = h + s * (c * g + s * d[i]);
-                    let (lo, hi) = vt.split_at_mut((i + 1) * n);
-                    let ci = &mut lo[i * n..];
-                    let cn = &mut hi[..n];
-                    for (x, y) in ci.iter_mut().zip(cn.iter_mut()) {
-                        let h2 = *y;
-                        let vi = *x;
-                        *y = s * vi + c * h2;
-                        *x = c * vi - s * h2;
+                    match pending.take() {
+                        None => pending = Some((i, c, s)),
+                        Some((j, c1, s1)) => {
+                            debug_assert_eq!(j, i + 1);
+                            let (lo, hi) = vt.split_at_mut((i + 1) * n);
+                            let (mid, hi) = hi.split_at_mut(n);
+                            let (r0, r1, r2) = (&mut lo[i * n..(i + 1) * n], mid, &mut hi[..n]);
+                            rotate_pair(r0, r1, r2, (c1, s1), (c, s));
+                        }
                     }
+                }
+                if let Some((i, c, s)) = pending {
+                    let (lo, hi) = vt.split_at_mut((i + 1) * n);
+                    rotate(&mut lo[i * n..(i + 1) * n], &mut hi[..n], c, s);
                 }
                 p = -s * s2 * c3 * el1 * e[l] / dl1;
                 e[l] = s * p;
