@@ -49,23 +49,11 @@ impl<T: Scalar<Real = f64>> LinOp<T> for ShiftInvert<T> {
         self.mass.len()
     }
     fn work_len(&self, b: usize) -> usize {
-        2 * self.mass.len() * b
+        self.mass.len() * b
     }
     fn apply(&self, x: &[T], y: &mut [T], b: usize, work: &mut [T]) -> Result<()> {
-        let n = self.mass.len();
-        let (rm, scratch) = work.split_at_mut(n * b);
-        for c in 0..b {
-            for i in 0..n {
-                rm[i * b + c] = x[c * n + i].scale(self.mass[i]);
-            }
-        }
         self.factor
-            .solve_block_in_place(rm, b, &mut scratch[..n * b])?;
-        for c in 0..b {
-            for i in 0..n {
-                y[c * n + i] = rm[i * b + c];
-            }
-        }
+            .solve_columns_scaled(x, &self.mass, y, b, work)?;
         Ok(())
     }
 }

@@ -10,7 +10,8 @@
 //!   solution of a sparse triangular system whose pattern is the reach of row `k` of `A`
 //!   in the elimination tree;
 //! - [`Ldlt::solve_in_place`] and [`Ldlt::solve_block_in_place`]: `x ← A⁻¹ x` for one
-//!   vector or a block of right-hand sides.
+//!   vector or a block of right-hand sides; [`Ldlt::solve_columns_scaled`]:
+//!   `y ← A⁻¹ diag(s) x` for column-major blocks (the shift-invert operator's step).
 //!
 //! Only the lower triangle `A_kj, j ≤ k` of each row is read; the matrix is taken to be
 //! Hermitian. Pivots are not exchanged, so the factorisation is for definite matrices

@@ -42,6 +42,43 @@ impl<T: Scalar> Ldlt<T> {
         Ok(())
     }
 
+    /// Solves `A y_c = diag(scale) x_c` for `b` right-hand sides stored column-major
+    /// (`x[c*n + i]`, `n × b`) into `y` (column-major too): the scaling, the permutation
+    /// and the interleaving into rows are one pass, and so are their inverses (the same
+    /// bits as scaling, transposing and calling [`Ldlt::solve_block_in_place`]). `work`
+    /// needs `n·b` scalars.
+    pub fn solve_columns_scaled(
+        &self,
+        x: &[T],
+        scale: &[T::Real],
+        y: &mut [T],
+        b: usize,
+        work: &mut [T],
+    ) -> Result<()> {
+        let n = self.sym.n;
+        if x.len() < n * b || y.len() < n * b || work.len() < n * b || scale.len() != n {
+            return Err(Error::ShapeMismatch {
+                what: "LDLT column solve",
+                expected: n * b,
+                got: x.len().min(y.len()).min(work.len()),
+            });
+        }
+        let z = &mut work[..n * b];
+        for (k, &src) in self.sym.perm.iter().enumerate() {
+            let s = scale[src];
+            for c in 0..b {
+                z[k * b + c] = x[c * n + src].scale(s);
+            }
+        }
+        self.substitute_dispatch(z, b);
+        for (k, &dst) in self.sym.perm.iter().enumerate() {
+            for c in 0..b {
+                y[c * n + dst] = z[k * b + c];
+            }
+        }
+        Ok(())
+    }
+
     /// [`Ldlt::substitute_any`] compiled for AVX-512F or AVX2 + FMA where the CPU has them
     /// (the same operations in the same order, so the same bits: Rust neither contracts
     /// multiply-adds nor reorders sums; 5k-vertex FAUST_r on an AMD EPYC without AVX-512,

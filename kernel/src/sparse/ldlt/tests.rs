@@ -95,6 +95,22 @@ fn check<T: Rand + Scalar<Real = f64>>(n: usize, density: f64, seed: u64, defini
         let bc: Vec<T> = (0..n).map(|i| bb[i * 3 + c]).collect();
         assert!(residual(&a, Some(&shift), &xc, &bc) < 1e-10);
     }
+    // Column-major right-hand sides with a diagonal scaling: the same bits as scaling,
+    // interleaving and the block solve.
+    let sc: Vec<f64> = (0..n).map(|_| 1.0 + r.next().abs()).collect();
+    let xc: Vec<T> = (0..3 * n).map(|_| T::rand(&mut r)).collect();
+    let mut yc = alloc::vec![T::ZERO; 3 * n];
+    f.solve_columns_scaled(&xc, &sc, &mut yc, 3, &mut work)
+        .unwrap();
+    let mut rm: Vec<T> = (0..3 * n)
+        .map(|q| xc[(q % 3) * n + q / 3].scale(sc[q / 3]))
+        .collect();
+    f.solve_block_in_place(&mut rm, 3, &mut work).unwrap();
+    for c in 0..3 {
+        for i in 0..n {
+            assert_eq!(yc[c * n + i], rm[i * 3 + c]);
+        }
+    }
     // Refactor without the shift, reusing the analysis.
     let mut f = f;
     f.refactor(&a, None).unwrap();
