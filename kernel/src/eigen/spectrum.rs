@@ -365,25 +365,27 @@ fn solve_split<T: Scalar<Real = f64>>(
     // ~1e-11 already) runs beside the residual check and the polish.
     let top = approx.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
     let probe = top + 1e-9 * libm::fabs(top).max(1e-12);
+    let mut vecs = vecs;
     let (checked, counted) = crate::par::join(
         p.threads,
         || {
-            let (mut values, res) = rayleigh_residuals(a, eps, mass, &vecs, lmax, 1);
+            let vecs = &mut vecs;
+            let (mut values, res) = rayleigh_residuals(a, eps, mass, vecs, lmax, 1);
             let bad: Vec<usize> = (0..k)
                 .filter(|&j| res[j].is_nan() || res[j] > VERIFY_TOL)
                 .collect();
             if bad.is_empty() {
-                return Some((values, None));
+                return Some(values);
             }
             // A few pairs over the bound (typically the near-null vector, whose residual
             // is measured against the absolute floor): one Ritz step on those alone, with
             // this factor, kept orthogonal to the others.
             if bad.len() <= POLISH_MAX {
-                if let Some((out, pv)) = polish(&op, a, eps, mass, &vecs, k, &bad, lmax) {
+                if let Some(pv) = polish(&op, a, eps, mass, vecs, k, &bad, lmax) {
                     for (q, &j) in bad.iter().enumerate() {
                         values[j] = pv[q];
                     }
-                    return Some((values, Some(out)));
+                    return Some(values);
                 }
             }
             None
@@ -391,8 +393,8 @@ fn solve_split<T: Scalar<Real = f64>>(
         || factor_at(sym, a, mass, probe, eps).map(|(_, below)| (probe, below)),
     );
     let counted = counted.ok();
-    if let Some((values, polished)) = checked {
-        let (values, vecs, r) = ascending(values, polished.unwrap_or(vecs), n, r);
+    if let Some(values) = checked {
+        let (values, vecs, r) = ascending(values, vecs, n, r);
         return Ok((values, vecs, r, counted));
     }
     drop(op);
@@ -421,24 +423,34 @@ fn solve_split<T: Scalar<Real = f64>>(
     Ok((values, vecs, r, counted))
 }
 
-/// One Ritz step with `op` on the columns `bad` of `vecs` (column-major, `k` columns), kept
-/// `M`-orthogonal to the others: `Some((vectors, Rayleigh quotients of the polished
-/// columns))` when every polished residual meets [`VERIFY_TOL`]. Real vectors are polished
-/// together; complex ones one at a time (the complex Ritz step takes one vector), each
-/// against all other columns, the already polished included.
+/// One Ritz step with `op` on the columns `bad` of `vecs` (column-major, `k` columns, in
+/// place), kept `M`-orthogonal to the others: `Some(Rayleigh quotients of the polished
+/// columns)` when every polished residual meets [`VERIFY_TOL`], else `None` with `vecs`
+/// as it was. Real vectors are polished together; complex ones one at a time (the complex
+/// Ritz step takes one vector), each against all other columns, the already polished
+/// included.
 #[allow(clippy::too_many_arguments)]
 fn polish<T: Scalar<Real = f64>>(
     op: &ShiftInvert<T>,
     a: &Csr<T>,
     eps: f64,
     mass: &[f64],
-    vecs: &[T],
+    vecs: &mut [T],
     k: usize,
     bad: &[usize],
     lmax: f64,
-) -> Option<(Vec<T>, Vec<f64>)> {
+) -> Option<Vec<f64>> {
     let n = mass.len();
-    let mut out = vecs.to_vec();
+    let mut before = Vec::with_capacity(n * bad.len());
+    for &j in bad {
+        before.extend_from_slice(&vecs[j * n..(j + 1) * n]);
+    }
+    let restore = |vecs: &mut [T]| {
+        for (q, &j) in bad.iter().enumerate() {
+            vecs[j * n..(j + 1) * n].copy_from_slice(&before[q * n..(q + 1) * n]);
+        }
+    };
+    let out = vecs;
     let groups: Vec<&[usize]> = if T::COMPLEX {
         bad.chunks(1).collect()
     } else {
@@ -454,8 +466,12 @@ fn polish<T: Scalar<Real = f64>>(
                 keep.extend_from_slice(col);
             }
         }
-        let (_, polished) =
-            super::refine::refine(op, a, eps, mass, &rough, group.len(), &keep, 1).ok()?;
+        let Ok((_, polished)) =
+            super::refine::refine(op, a, eps, mass, &rough, group.len(), &keep, 1)
+        else {
+            restore(out);
+            return None;
+        };
         for (q, &j) in group.iter().enumerate() {
             out[j * n..(j + 1) * n].copy_from_slice(&polished[q * n..(q + 1) * n]);
         }
@@ -465,7 +481,12 @@ fn polish<T: Scalar<Real = f64>>(
         sel.extend_from_slice(&out[j * n..(j + 1) * n]);
     }
     let (pv, pres) = rayleigh_residuals(a, eps, mass, &sel, lmax, 1);
-    pres.iter().all(|&x| x <= VERIFY_TOL).then_some((out, pv))
+    if pres.iter().all(|&x| x <= VERIFY_TOL) {
+        Some(pv)
+    } else {
+        restore(out);
+        None
+    }
 }
 
 /// The pairs sorted by ascending eigenvalue (column-major vectors), with `r`.
@@ -476,15 +497,16 @@ fn ascending<T: Scalar<Real = f64>>(
     r: usize,
 ) -> (Vec<f64>, Vec<T>, usize) {
     let k = values.len();
-    let (values, vecs) = smallest(&values, &vecs, n, k, false);
+    let (values, vecs) = smallest(&values, vecs, n, k, false);
     (values, vecs, r)
 }
 
 /// The `k` smallest pairs (by value, or by magnitude with `by_magnitude`) of column-major
-/// `vecs`, in ascending order of value; ties keep their order.
+/// `vecs`, in ascending order of value; ties keep their order. Pairs already in that
+/// order come back without a copy.
 fn smallest<T: Scalar<Real = f64>>(
     values: &[f64],
-    vecs: &[T],
+    vecs: Vec<T>,
     n: usize,
     k: usize,
     by_magnitude: bool,
@@ -497,6 +519,9 @@ fn smallest<T: Scalar<Real = f64>>(
     }
     idx.sort_by(|&x, &y| cmp(values[x], values[y]));
     idx.truncate(k);
+    if idx.len() == values.len() && idx.iter().enumerate().all(|(q, &i)| q == i) {
+        return (values.to_vec(), vecs);
+    }
     let mut out = Vec::with_capacity(n * idx.len());
     for &q in &idx {
         out.extend_from_slice(&vecs[q * n..(q + 1) * n]);
@@ -667,7 +692,7 @@ fn complete_by_inertia<T: Scalar<Real = f64>>(
             values.push(sigma0 + 1.0 / t);
             vecs.extend_from_slice(&v[q * n..(q + 1) * n]);
         }
-        (values, vecs) = smallest(&values, &vecs, n, k, false);
+        (values, vecs) = smallest(&values, vecs, n, k, false);
     }
     Ok((values, vecs, restarts))
 }
@@ -683,7 +708,7 @@ fn finish<T: Scalar<Real = f64>>(
     restarts: usize,
     eps: f64,
 ) -> Result<(Vec<f64>, Vec<T>, usize, f64)> {
-    let (values, out) = smallest(&values, &vecs, n, k, nearest_zero);
+    let (values, out) = smallest(&values, vecs, n, k, nearest_zero);
     if values.len() < k {
         return Err(Error::NoConvergence {
             wanted: k,
@@ -944,11 +969,25 @@ pub fn generalized_smallest_with<T: Scalar<Real = f64>>(
     all.sort_by(|x, y| x.0.partial_cmp(&y.0).unwrap_or(core::cmp::Ordering::Equal));
     let mut values = Vec::with_capacity(k);
     let mut vectors = alloc::vec![T::ZERO; n * k];
-    for (col, &(l, c, q)) in all.iter().take(k).enumerate() {
+    let chosen = &all[..k.min(all.len())];
+    for &(l, _, _) in chosen {
         values.push(if params.clip_negative { l.max(0.0) } else { l });
-        let (rows, vecs, nc) = &parts[c];
-        for (li, &gi) in rows.iter().enumerate() {
-            vectors[gi * k + col] = vecs[q * nc + li];
+    }
+    // Column-major parts into the row-major result, eight columns at a time: each row's
+    // eight destinations share a cache line (one column at a time wrote every line of the
+    // n × k result eight times, a strided pass each).
+    for (b, group) in chosen.chunks(8).enumerate() {
+        let col0 = b * 8;
+        for c in 0..parts.len() {
+            let (rows, vecs, nc) = &parts[c];
+            for (li, &gi) in rows.iter().enumerate() {
+                let dst = &mut vectors[gi * k + col0..gi * k + col0 + group.len()];
+                for (t, &(_, cc, q)) in group.iter().enumerate() {
+                    if cc == c {
+                        dst[t] = vecs[q * nc + li];
+                    }
+                }
+            }
         }
     }
     Ok(EigenPairs {
