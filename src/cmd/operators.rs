@@ -41,13 +41,20 @@ pub fn precompute_npz(
     // The Laplacian spectrum (the longest job) needs only L and the mass: it starts on this
     // thread as soon as they exist, while a second thread computes the other operators,
     // the connection Laplacian's spectrum and the archive's operator arrays.
-    let (lap, mass) = ShapeOperators::laplacian_and_mass(&l.mesh).map_err(at)?;
     // One LDLᴴ analysis serves both Laplacians (the connection Laplacian has L's pattern:
-    // the edge graph and the diagonal; the solver checks and makes its own otherwise).
-    let analysis = if k > 0 || kq > 0 {
-        Some(LdltSymbolic::new(&lap).map_err(at)?)
-    } else {
-        None
+    // the edge graph and the diagonal; the solver checks the pattern's fingerprint and
+    // makes its own otherwise). It depends on the pattern alone, so a second thread makes
+    // it from the mesh's edges while this one computes L and the mass.
+    let (lap_mass, analysis) = std::thread::scope(|sc| {
+        let analysis = (k > 0 || kq > 0).then(|| sc.spawn(|| edge_analysis(&l.mesh)));
+        let lm = ShapeOperators::laplacian_and_mass(&l.mesh);
+        (lm, analysis.and_then(|h| h.join().ok()))
+    });
+    let (lap, mass) = lap_mass.map_err(at)?;
+    let analysis = match analysis {
+        Some(Ok(sym)) => Some(sym),
+        _ if k > 0 || kq > 0 => Some(LdltSymbolic::new(&lap).map_err(at)?),
+        _ => None,
     };
     let n = l.mesh.n_vertices();
     let name = path.display();
@@ -126,6 +133,24 @@ pub fn precompute_npz(
         detail.join(", ")
     );
     Ok((bytes, summary))
+}
+
+/// The LDLᴴ analysis of the pattern of a mesh's Laplacian (the edge graph and the
+/// diagonal), made without the Laplacian's values.
+fn edge_analysis(mesh: &duofm_kernel::mesh::TriMesh) -> duofm_kernel::Result<LdltSymbolic> {
+    let n = mesh.n_vertices();
+    let mut t = duofm_kernel::sparse::Triplets::with_capacity(n, n, 6 * mesh.n_faces() + n);
+    for f in mesh.faces() {
+        for e in 0..3 {
+            let (i, j) = (f[e] as usize, f[(e + 1) % 3] as usize);
+            t.push(i, j, 1.0f64);
+            t.push(j, i, 1.0);
+        }
+    }
+    for i in 0..n {
+        t.push(i, i, 1.0);
+    }
+    LdltSymbolic::new(&t.into_csr())
 }
 
 /// The archive with the mesh and its operators (every array but the spectra).
