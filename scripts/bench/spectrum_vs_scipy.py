@@ -12,7 +12,11 @@ the SciPy figure includes the interpreter, NumPy and SciPy, measured separately 
 Meshes: FAUST_r tr_reg_000 (5k), the same subdivided once (20k), the armadillo (43k) and
 the armadillo subdivided once (173k). Prints a Markdown table.
 
-Usage:  python3 scripts/bench/spectrum_vs_scipy.py [--quick] [DATA_DIR]
+Each side runs --repeat times (default 5) on meshes under 50 000 vertices, alternating
+ours and SciPy's, and the table gives the median time of each (single runs on this
+machine swing by up to 1.5x); the larger meshes run once.
+
+Usage:  python3 scripts/bench/spectrum_vs_scipy.py [--quick] [--repeat=N] [DATA_DIR]
         (build first: cargo build --release; --quick skips the two subdivided meshes)
 Needs:  numpy scipy
 """
@@ -97,6 +101,7 @@ def run(cmd):
 def main():
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     quick = "--quick" in sys.argv
+    repeat = next((int(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--repeat=")), 5)
     data = args[0] if args else os.environ.get("DUOFM_DATA", os.path.join(ROOT, "..", "shared", "data"))
     tmp = tempfile.mkdtemp()
     faust = os.path.join(data, "FAUST_r", "shapes_train", "tr_reg_000.off")
@@ -116,16 +121,27 @@ def main():
     rows = []
     for label, path in meshes:
         npz = os.path.join(tmp, "out.npz")
-        _, err, wall = run([DUOFM, "spectrum", path, "--k", "128", "--kq", "20", "--no-normalize", "--out", npz])
-        m = re.search(r"(\d+) vertices.*total ([\d.]+) s: read\+operators ([\d.]+) s, spectrum ([\d.]+) s, connection spectrum ([\d.]+) s, peak memory ([\d.]+) MB", err)
-        n, total, ops, real, cplx, mem = int(m.group(1)), *map(float, m.groups()[1:])
-        out, _, _ = run([sys.executable, child, npz, "eigsh"])
-        st, smem = map(float, out.split())
+        ours, theirs = [], []
+        reps = 1
+        while len(ours) < reps:
+            _, err, wall = run([DUOFM, "spectrum", path, "--k", "128", "--kq", "20", "--no-normalize", "--out", npz])
+            m = re.search(r"(\d+) vertices.*total ([\d.]+) s: read\+operators ([\d.]+) s, spectrum ([\d.]+) s, connection spectrum ([\d.]+) s, peak memory ([\d.]+) MB", err)
+            n = int(m.group(1))
+            ours.append(tuple(map(float, m.groups()[1:])))
+            out, _, _ = run([sys.executable, child, npz, "eigsh"])
+            theirs.append(tuple(map(float, out.split())))
+            reps = repeat if n < 50_000 else 1
+        # Medians per column (each run's own peak memory is the same to a few MB).
+        total, ops, real, cplx, mem = (float(np.median([r[i] for r in ours])) for i in range(5))
+        st, smem = (float(np.median([r[i] for r in theirs])) for i in range(2))
         out, _, _ = run([sys.executable, child, npz, "baseline"])
         base = float(out.split()[1])
         rows.append((label, n, ops, real, cplx, total, mem, st, smem, base))
-        print(f"{label}: n={n} ours total {total:.3f}s (ops {ops:.3f}, real {real:.3f}, complex {cplx:.3f}), peak {mem:.0f} MB | scipy eigsh {st:.3f}s, peak {smem:.0f} MB (baseline {base:.0f} MB)", flush=True)
+        runs = ", ".join(f"{o[0]:.3f}/{t[0]:.3f}" for o, t in zip(ours, theirs))
+        print(f"{label}: n={n} ours total {total:.3f}s (ops {ops:.3f}, real {real:.3f}, complex {cplx:.3f}), peak {mem:.0f} MB | scipy eigsh {st:.3f}s, peak {smem:.0f} MB (baseline {base:.0f} MB); medians of {len(ours)} (ours/scipy per run: {runs})", flush=True)
     print()
+    print()
+    print(f"(medians of {repeat} alternating runs per side below 50 000 vertices, one run above)")
     print("| mesh | vertices | ours: operators | ours: 128 real | ours: 20 complex | ours: total | ours: peak MB | scipy eigsh 128 real | scipy peak MB (baseline) | scipy / ours total | scipy / ours real |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for label, n, ops, real, cplx, total, mem, st, smem, base in rows:
