@@ -63,6 +63,46 @@ impl<T: Scalar> Ldlt<T> {
                 });
             }
         }
+        self.numeric_dispatch(a, shift)
+    }
+
+    /// [`Ldlt::numeric`] compiled for AVX-512F or AVX2 + FMA where the CPU has them (the
+    /// same operations in the same order, so the same bits).
+    fn numeric_dispatch(&mut self, a: &Csr<T>, shift: Option<&[T::Real]>) -> Result<()> {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        {
+            #[target_feature(enable = "avx512f")]
+            unsafe fn avx512<T: Scalar>(
+                f: &mut Ldlt<T>,
+                a: &Csr<T>,
+                shift: Option<&[T::Real]>,
+            ) -> Result<()> {
+                f.numeric(a, shift)
+            }
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn avx2<T: Scalar>(
+                f: &mut Ldlt<T>,
+                a: &Csr<T>,
+                shift: Option<&[T::Real]>,
+            ) -> Result<()> {
+                f.numeric(a, shift)
+            }
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked at run time).
+                return unsafe { avx512(self, a, shift) };
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA (checked at run time).
+                return unsafe { avx2(self, a, shift) };
+            }
+        }
+        self.numeric(a, shift)
+    }
+
+    /// The up-looking numeric phase (see the module docs).
+    #[inline(always)]
+    fn numeric(&mut self, a: &Csr<T>, shift: Option<&[T::Real]>) -> Result<()> {
+        let n = self.sym.n;
         let sym = &self.sym;
         let mut y = alloc::vec![T::ZERO; n];
         let mut pattern = alloc::vec![0usize; n];

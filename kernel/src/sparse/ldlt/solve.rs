@@ -197,12 +197,12 @@ impl<T: Scalar> Ldlt<T> {
                 &self.row_idx[cp[i]..cp[i + 1]],
                 &self.values[cp[i]..cp[i + 1]],
             );
-            // Two partial sums (even and odd entries): two dependency chains instead of one.
-            let mut acc = [[T::ZERO; B]; 2];
-            let (rc, rr) = rows.as_chunks::<2>();
-            let (vc, vr) = vals.as_chunks::<2>();
+            // Four partial sums (entries by index mod 4): four dependency chains instead of one.
+            let mut acc = [[T::ZERO; B]; 4];
+            let (rc, rr) = rows.as_chunks::<4>();
+            let (vc, vr) = vals.as_chunks::<4>();
             for (r2, l2) in rc.iter().zip(vc) {
-                for t in 0..2 {
+                for t in 0..4 {
                     let l = l2[t].conj();
                     // SAFETY: r < n = z.len() (see above).
                     let zr = unsafe { *z.get_unchecked(r2[t]) };
@@ -220,7 +220,7 @@ impl<T: Scalar> Ldlt<T> {
             }
             let mut zi = z[i];
             for c in 0..B {
-                zi[c] -= acc[0][c] + acc[1][c];
+                zi[c] -= (acc[0][c] + acc[1][c]) + (acc[2][c] + acc[3][c]);
             }
             z[i] = zi;
         }
