@@ -1,13 +1,16 @@
 //! Dense kernels of the Lanczos iteration on column-major blocks of vectors, processed in
 //! row chunks that stay in cache. On x86-64 with the `std` feature the CPU is queried at
 //! run time: real `f64` blocks of four vectors use AVX-512F kernels register-blocked over
-//! four basis columns where the CPU has them and AVX2+FMA kernels register-blocked over
-//! two where it has not (an AMD EPYC without AVX-512, 5k-vertex FAUST_r, 128 pairs:
-//! `duofm spectrum` in all, median of 25 interleaved runs, 0.181 → 0.155 s), other real
-//! blocks explicit AVX2+FMA kernels (four vectors per pass over a basis column), complex ones the portable code compiled
-//! for AVX-512 or AVX2 ([`multiversion!`](crate::multiversion)); wasm32 with `simd128` has the same explicit
-//! kernels in `simd128` (one driver, [`project_blocks`] / [`subtract_blocks`], over both
-//! instruction sets' inner loops); everything else (and `no_std`) uses the portable code.
+//! four basis columns where the CPU has them, and AVX2+FMA kernels where it has not (the
+//! projection register-blocked over two basis columns, the subtraction summing each group
+//! of eight basis columns' correction of an 8-row tile in registers; an AMD EPYC without
+//! AVX-512, 5k-vertex FAUST_r, 128 pairs: `duofm spectrum` in all, medians of interleaved
+//! runs, 0.181 → 0.155 s and 0.116 → 0.113 s); other real blocks explicit AVX2+FMA kernels
+//! (four vectors per pass over a basis column), complex ones the portable code compiled
+//! for AVX-512 or AVX2 ([`multiversion!`](crate::multiversion)); wasm32 with `simd128` has
+//! the same explicit kernels in `simd128` (one driver, [`project_blocks`] /
+//! [`subtract_blocks`], over both instruction sets' inner loops); everything else (and
+//! `no_std`) uses the portable code.
 //!
 //! - [`project`]: `H = Vᴴ X` (`p × b`), `p` basis columns against `b` vectors;
 //! - [`subtract`]: `X ← X − V H`;

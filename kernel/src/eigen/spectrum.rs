@@ -519,7 +519,10 @@ fn smallest<T: Scalar<Real = f64>>(
     }
     idx.sort_by(|&x, &y| cmp(values[x], values[y]));
     idx.truncate(k);
-    if idx.len() == values.len() && idx.iter().enumerate().all(|(q, &i)| q == i) {
+    if idx.len() == values.len()
+        && vecs.len() == n * values.len()
+        && idx.iter().enumerate().all(|(q, &i)| q == i)
+    {
         return (values.to_vec(), vecs);
     }
     let mut out = Vec::with_capacity(n * idx.len());
