@@ -6,6 +6,7 @@
 
 use super::symbolic::LdltSymbolic;
 use crate::error::{Error, Result};
+use crate::multiversion::multiversion;
 use crate::scalar::{Real, Scalar};
 use crate::sparse::Csr;
 use alloc::vec::Vec;
@@ -63,40 +64,7 @@ impl<T: Scalar> Ldlt<T> {
                 });
             }
         }
-        self.numeric_dispatch(a, shift)
-    }
-
-    /// [`Ldlt::numeric`] compiled for AVX-512F or AVX2 + FMA where the CPU has them (the
-    /// same operations in the same order, so the same bits).
-    fn numeric_dispatch(&mut self, a: &Csr<T>, shift: Option<&[T::Real]>) -> Result<()> {
-        #[cfg(all(feature = "std", target_arch = "x86_64"))]
-        {
-            #[target_feature(enable = "avx512f")]
-            unsafe fn avx512<T: Scalar>(
-                f: &mut Ldlt<T>,
-                a: &Csr<T>,
-                shift: Option<&[T::Real]>,
-            ) -> Result<()> {
-                f.numeric(a, shift)
-            }
-            #[target_feature(enable = "avx2,fma")]
-            unsafe fn avx2<T: Scalar>(
-                f: &mut Ldlt<T>,
-                a: &Csr<T>,
-                shift: Option<&[T::Real]>,
-            ) -> Result<()> {
-                f.numeric(a, shift)
-            }
-            if std::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports AVX-512F (checked at run time).
-                return unsafe { avx512(self, a, shift) };
-            }
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                // SAFETY: the CPU supports AVX2 and FMA (checked at run time).
-                return unsafe { avx2(self, a, shift) };
-            }
-        }
-        self.numeric(a, shift)
+        numeric_auto(self, a, shift)
     }
 
     /// The up-looking numeric phase (see the module docs).
@@ -206,4 +174,17 @@ impl<T: Scalar> Ldlt<T> {
     pub fn nnz_l(&self) -> usize {
         self.values.len()
     }
+}
+
+multiversion! {
+    /// [`Ldlt::numeric`] compiled for AVX-512F or AVX2 + FMA where the CPU has them (the
+    /// same operations in the same order, so the same bits).
+    fn numeric_auto<T: Scalar>(f: &mut Ldlt<T>, a: &Csr<T>, shift: Option<&[T::Real]>) -> Result<()>
+        => numeric_impl
+}
+
+/// The body of [`numeric_auto`].
+#[inline(always)]
+fn numeric_impl<T: Scalar>(f: &mut Ldlt<T>, a: &Csr<T>, shift: Option<&[T::Real]>) -> Result<()> {
+    f.numeric(a, shift)
 }

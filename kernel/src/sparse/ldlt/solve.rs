@@ -5,6 +5,7 @@
 
 use super::Ldlt;
 use crate::error::{Error, Result};
+use crate::multiversion::multiversion;
 use crate::scalar::Scalar;
 
 impl<T: Scalar> Ldlt<T> {
@@ -34,7 +35,7 @@ impl<T: Scalar> Ldlt<T> {
             let src = self.sym.perm[k] * b;
             z[k * b..(k + 1) * b].copy_from_slice(&x[src..src + b]);
         }
-        self.substitute_dispatch(z, b);
+        substitute_auto(self, z, b);
         for k in 0..n {
             let dst = self.sym.perm[k] * b;
             x[dst..dst + b].copy_from_slice(&z[k * b..(k + 1) * b]);
@@ -70,40 +71,13 @@ impl<T: Scalar> Ldlt<T> {
                 z[k * b + c] = x[c * n + src].scale(s);
             }
         }
-        self.substitute_dispatch(z, b);
+        substitute_auto(self, z, b);
         for (k, &dst) in self.sym.perm.iter().enumerate() {
             for c in 0..b {
                 y[c * n + dst] = z[k * b + c];
             }
         }
         Ok(())
-    }
-
-    /// [`Ldlt::substitute_any`] compiled for AVX-512F or AVX2 + FMA where the CPU has them
-    /// (the same operations in the same order, so the same bits: Rust neither contracts
-    /// multiply-adds nor reorders sums; 5k-vertex FAUST_r on an AMD EPYC without AVX-512,
-    /// one block-of-4 application 108 → 86 µs per vector).
-    fn substitute_dispatch(&self, z: &mut [T], b: usize) {
-        #[cfg(all(feature = "std", target_arch = "x86_64"))]
-        {
-            #[target_feature(enable = "avx512f")]
-            unsafe fn avx512<T: Scalar>(f: &Ldlt<T>, z: &mut [T], b: usize) {
-                f.substitute_any(z, b)
-            }
-            #[target_feature(enable = "avx2,fma")]
-            unsafe fn avx2<T: Scalar>(f: &Ldlt<T>, z: &mut [T], b: usize) {
-                f.substitute_any(z, b)
-            }
-            if std::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports AVX-512F (checked at run time).
-                return unsafe { avx512(self, z, b) };
-            }
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                // SAFETY: the CPU supports AVX2 and FMA (checked at run time).
-                return unsafe { avx2(self, z, b) };
-            }
-        }
-        self.substitute_any(z, b)
     }
 
     /// The substitution for `b` right-hand sides: a fixed-width copy for 1, 2, 4 and 8.
@@ -225,4 +199,18 @@ impl<T: Scalar> Ldlt<T> {
             z[i] = zi;
         }
     }
+}
+
+multiversion! {
+    /// [`Ldlt::substitute_any`] compiled for AVX-512F or AVX2 + FMA where the CPU has them
+    /// (the same operations in the same order, so the same bits: Rust neither contracts
+    /// multiply-adds nor reorders sums; 5k-vertex FAUST_r on an AMD EPYC without AVX-512,
+    /// one block-of-4 application 108 → 86 µs per vector).
+    fn substitute_auto<T: Scalar>(f: &Ldlt<T>, z: &mut [T], b: usize) => substitute_impl
+}
+
+/// The body of [`substitute_auto`].
+#[inline(always)]
+fn substitute_impl<T: Scalar>(f: &Ldlt<T>, z: &mut [T], b: usize) {
+    f.substitute_any(z, b)
 }
