@@ -117,17 +117,21 @@ impl<T: Scalar> Ldlt<T> {
                 z[i * b + c] = z[i * b + c].scale(inv);
             }
         }
-        // Backward: Lᴴ x = z.
+        // Backward: Lᴴ x = z, each sum in four partial sums by entry index mod 4 (the
+        // remainder into the first), as in `substitute_fixed`.
         for i in (0..n).rev() {
             let (head, tail) = z.split_at_mut((i + 1) * b);
             let zi = &mut head[i * b..];
-            for p in cp[i]..cp[i + 1] {
-                let r = self.row_idx[p];
-                let l = self.values[p].conj();
-                let zr = &tail[(r - i - 1) * b..(r - i) * b];
-                for c in 0..b {
-                    zi[c] -= l * zr[c];
+            let (p0, p1) = (cp[i], cp[i + 1]);
+            let body = p0 + (p1 - p0) / 4 * 4;
+            for c in 0..b {
+                let mut acc = [T::ZERO; 4];
+                for p in p0..p1 {
+                    let t = if p < body { (p - p0) % 4 } else { 0 };
+                    let r = self.row_idx[p];
+                    acc[t] += self.values[p].conj() * tail[(r - i - 1) * b + c];
                 }
+                zi[c] -= (acc[0] + acc[1]) + (acc[2] + acc[3]);
             }
         }
     }

@@ -95,6 +95,21 @@ fn check<T: Rand + Scalar<Real = f64>>(n: usize, density: f64, seed: u64, defini
         let bc: Vec<T> = (0..n).map(|i| bb[i * 3 + c]).collect();
         assert!(residual(&a, Some(&shift), &xc, &bc) < 1e-10);
     }
+    // Every block width (the fixed-width copies for 1, 2, 4, 8 and the general one for 3)
+    // sums in the same order: each column equals its single-vector solve, bit for bit.
+    for b in [2usize, 3, 4, 8] {
+        let rhs: Vec<T> = (0..b * n).map(|_| T::rand(&mut r)).collect();
+        let mut blk = rhs.clone();
+        let mut wb = alloc::vec![T::ZERO; f.solve_req(b)];
+        f.solve_block_in_place(&mut blk, b, &mut wb).unwrap();
+        for c in 0..b {
+            let mut one: Vec<T> = (0..n).map(|i| rhs[i * b + c]).collect();
+            f.solve_in_place(&mut one, &mut wb).unwrap();
+            for i in 0..n {
+                assert_eq!(blk[i * b + c], one[i], "block {b}, column {c}, row {i}");
+            }
+        }
+    }
     // Column-major right-hand sides with a diagonal scaling: the same bits as scaling,
     // interleaving and the block solve.
     let sc: Vec<f64> = (0..n).map(|_| 1.0 + r.next().abs()).collect();
