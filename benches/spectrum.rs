@@ -51,6 +51,30 @@ fn main() {
     let t = Instant::now();
     let op = ShiftInvert::new(sym, l, &ops.mass, -1.0, 1e-8).unwrap();
     println!("LDLT numeric      {:.4} s", t.elapsed().as_secs_f64());
+    // Refactorisations with the same analysis, real and complex (best of 10: the machine's
+    // speed drifts).
+    let sym = op.factor().symbolic();
+    let best_of = |f: &dyn Fn()| {
+        (0..10)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let real = best_of(&|| drop(ShiftInvert::new(sym.clone(), l, &ops.mass, -1.0, 1e-8)));
+    let cl = &ops.connection_laplacian;
+    let complex = best_of(&|| {
+        drop(ShiftInvert::new(
+            sym.clone(),
+            cl,
+            &ops.mass_voronoi,
+            -1.0,
+            1e-8,
+        ))
+    });
+    println!("LDLT refactor     {real:.4} s real, {complex:.4} s complex (best of 10)");
     let mut x = vec![1.0; n * block];
     let mut y = vec![0.0; n * block];
     let mut w = vec![0.0; op.work_len(block)];

@@ -51,6 +51,11 @@ pub trait Scalar:
     fn scale(self, r: Self::Real) -> Self;
     /// Whether every component is finite.
     fn is_finite(self) -> bool;
+    /// The components of a slice as reals, interleaved (`re, im, re, im, …` for complex;
+    /// the slice itself for reals): lets kernels vectorise complex arithmetic by hand.
+    fn as_parts(s: &[Self]) -> &[Self::Real];
+    /// [`Scalar::as_parts`] for a mutable slice.
+    fn as_parts_mut(s: &mut [Self]) -> &mut [Self::Real];
 }
 
 /// A real scalar: ordered, with a square root.
@@ -105,6 +110,14 @@ macro_rules! impl_real {
             #[inline]
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
+            }
+            #[inline]
+            fn as_parts(s: &[Self]) -> &[Self] {
+                s
+            }
+            #[inline]
+            fn as_parts_mut(s: &mut [Self]) -> &mut [Self] {
+                s
             }
         }
         impl Real for $t {
@@ -171,5 +184,16 @@ impl Scalar for Complex64 {
     #[inline]
     fn is_finite(self) -> bool {
         self.re.is_finite() && self.im.is_finite()
+    }
+    #[inline]
+    fn as_parts(s: &[Self]) -> &[f64] {
+        // SAFETY: `Complex<f64>` is `#[repr(C)]` with fields `re, im` (num-complex
+        // documents this layout), so `n` complex numbers are `2n` contiguous f64.
+        unsafe { core::slice::from_raw_parts(s.as_ptr() as *const f64, 2 * s.len()) }
+    }
+    #[inline]
+    fn as_parts_mut(s: &mut [Self]) -> &mut [f64] {
+        // SAFETY: as in `as_parts`; the borrow is exclusive.
+        unsafe { core::slice::from_raw_parts_mut(s.as_mut_ptr() as *mut f64, 2 * s.len()) }
     }
 }

@@ -63,21 +63,51 @@ impl DisjointSets {
 
 /// Sorted unique undirected edges `(min, max)` with the number of incident faces.
 pub(crate) fn edge_face_counts(mesh: &TriMesh) -> Vec<(u32, u32, u32)> {
-    let mut e: Vec<(u32, u32)> = Vec::with_capacity(mesh.n_faces() * 3);
-    for f in mesh.faces() {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            if a != b {
-                e.push((a.min(b), a.max(b)));
+    // A counting sort by the smaller endpoint, then an insertion sort of each (short)
+    // bucket by the larger one: the same order as sorting the pairs, in linear time.
+    let n = mesh.n_vertices();
+    let mut start = alloc::vec![0usize; n + 1];
+    let edges = || {
+        mesh.faces().iter().flat_map(|f| {
+            (0..3).filter_map(move |k| {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                (a != b).then(|| (a.min(b), a.max(b)))
+            })
+        })
+    };
+    for (a, _) in edges() {
+        start[a as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut next = start.clone();
+    let mut other = alloc::vec![0u32; start[n]];
+    for (a, b) in edges() {
+        other[next[a as usize]] = b;
+        next[a as usize] += 1;
+    }
+    let mut out: Vec<(u32, u32, u32)> = Vec::with_capacity(start[n] / 2 + 1);
+    for a in 0..n {
+        let bucket = &mut other[start[a]..start[a + 1]];
+        if bucket.len() > 32 {
+            bucket.sort_unstable();
+        } else {
+            for k in 1..bucket.len() {
+                let x = bucket[k];
+                let mut p = k;
+                while p > 0 && bucket[p - 1] > x {
+                    bucket[p] = bucket[p - 1];
+                    p -= 1;
+                }
+                bucket[p] = x;
             }
         }
-    }
-    e.sort_unstable();
-    let mut out: Vec<(u32, u32, u32)> = Vec::new();
-    for (a, b) in e {
-        match out.last_mut() {
-            Some(last) if last.0 == a && last.1 == b => last.2 += 1,
-            _ => out.push((a, b, 1)),
+        for &b in bucket.iter() {
+            match out.last_mut() {
+                Some(last) if last.0 == a as u32 && last.1 == b => last.2 += 1,
+                _ => out.push((a as u32, b, 1)),
+            }
         }
     }
     out

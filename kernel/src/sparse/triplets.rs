@@ -1,7 +1,8 @@
 //! Coordinate-format (COO) builder for [`Csr`] matrices.
 //!
 //! Entries are pushed in any order; [`Triplets::into_csr`] sorts them by row and column
-//! and sums duplicates (a counting sort by row, then a sort of each row), which is how
+//! and sums duplicates (a counting sort by row, then a stable sort of each row: duplicates
+//! are summed in the order they were pushed), which is how
 //! finite-element assembly scatters per-face contributions.
 
 use super::Csr;
@@ -64,7 +65,7 @@ impl<T: Scalar> Triplets<T> {
         out_ptr.push(0);
         for i in 0..n {
             let row = &mut buf[indptr[i]..indptr[i + 1]];
-            row.sort_by_key(|e| e.0);
+            sort_row(row);
             let mut k = 0;
             while k < row.len() {
                 let j = row[k].0;
@@ -80,5 +81,24 @@ impl<T: Scalar> Triplets<T> {
             out_ptr.push(indices.len());
         }
         Csr::from_parts_unchecked(self.nrows, self.ncols, out_ptr, indices, data)
+    }
+}
+
+/// Stable sort of one row's `(column, value)` entries by column: insertion sort for the
+/// short rows of mesh operators (a dozen entries; the library sort's setup costs more than
+/// the sorting), the library's stable sort otherwise.
+fn sort_row<T: Copy>(row: &mut [(usize, T)]) {
+    if row.len() > 32 {
+        row.sort_by_key(|e| e.0);
+        return;
+    }
+    for k in 1..row.len() {
+        let x = row[k];
+        let mut p = k;
+        while p > 0 && row[p - 1].0 > x.0 {
+            row[p] = row[p - 1];
+            p -= 1;
+        }
+        row[p] = x;
     }
 }

@@ -102,7 +102,7 @@ impl<T: Scalar> Ldlt<T> {
             let (head, tail) = z.split_at_mut((i + 1) * b);
             let zi = &head[i * b..];
             for p in cp[i]..cp[i + 1] {
-                let r = self.row_idx[p];
+                let r = self.sym.row_idx[p];
                 let l = self.values[p];
                 let zr = &mut tail[(r - i - 1) * b..(r - i) * b];
                 for c in 0..b {
@@ -128,7 +128,7 @@ impl<T: Scalar> Ldlt<T> {
                 let mut acc = [T::ZERO; 4];
                 for p in p0..p1 {
                     let t = if p < body { (p - p0) % 4 } else { 0 };
-                    let r = self.row_idx[p];
+                    let r = self.sym.row_idx[p];
                     acc[t] += self.values[p].conj() * tail[(r - i - 1) * b + c];
                 }
                 zi[c] -= (acc[0] + acc[1]) + (acc[2] + acc[3]);
@@ -146,12 +146,12 @@ impl<T: Scalar> Ldlt<T> {
         // Every stored row index is below `n` (written by the factorisation for rows
         // `k < n`, and `z` holds `n` rows: checked by the caller), so the hot loops index
         // `z` unchecked.
-        debug_assert!(self.row_idx.iter().all(|&r| r < n));
+        debug_assert!(self.sym.row_idx.iter().all(|&r| r < n));
         // Forward: L z = x.
         for i in 0..n {
             let zi = z[i];
             let (rows, vals) = (
-                &self.row_idx[cp[i]..cp[i + 1]],
+                &self.sym.row_idx[cp[i]..cp[i + 1]],
                 &self.values[cp[i]..cp[i + 1]],
             );
             for (&r, &l) in rows.iter().zip(vals) {
@@ -172,7 +172,7 @@ impl<T: Scalar> Ldlt<T> {
         // Backward: Lᴴ x = z.
         for i in (0..n).rev() {
             let (rows, vals) = (
-                &self.row_idx[cp[i]..cp[i + 1]],
+                &self.sym.row_idx[cp[i]..cp[i + 1]],
                 &self.values[cp[i]..cp[i + 1]],
             );
             // Four partial sums (entries by index mod 4): four dependency chains instead of one.

@@ -1,4 +1,14 @@
-//! Symbolic phase: ordering, elimination tree, column counts.
+//! Symbolic phase: ordering, elimination tree, the pattern of `L` and its supernodes.
+//!
+//! The elimination tree and the column counts come from Liu's row-by-row traversal (the
+//! reach of row `k` of `A` in the tree is the pattern of row `k` of `L`; Davis, *Direct
+//! Methods for Sparse Linear Systems*, SIAM 2006, §4.1); a second traversal writes the
+//! row indices of every column, ascending. A *fundamental supernode* is a maximal run of
+//! columns `j, j+1, …` where each is the only child of the next in the tree and the counts
+//! fall by one (`parent(j) = j+1`, `|L_{*j}| = |L_{*,j+1}| + 1`): the columns then share one
+//! dense pattern, so the numeric phase factors each supernode as one dense frontal matrix
+//! (see [`numeric`](super::numeric)). Supernodes are visited in a postorder of their tree,
+//! so the frontal method's update matrices form a stack whose size is computed here.
 
 use crate::error::{Error, Result};
 use crate::scalar::Scalar;
@@ -21,6 +31,18 @@ pub struct LdltSymbolic {
     pub(crate) parent: Vec<usize>,
     /// Column pointers of `L` (`n + 1`).
     pub(crate) col_ptr: Vec<usize>,
+    /// Row indices of `L` by column (strictly below the diagonal, ascending).
+    pub(crate) row_idx: Vec<usize>,
+    /// Supernode `s` is the columns `sn_start[s]..sn_start[s + 1]` (`n_supernodes + 1`).
+    pub(crate) sn_start: Vec<usize>,
+    /// Supernodes in a postorder of the supernodal elimination tree.
+    pub(crate) sn_post: Vec<usize>,
+    /// Number of children of each supernode in that tree.
+    pub(crate) sn_children: Vec<usize>,
+    /// Order of the largest frontal matrix (a supernode's columns plus the rows below).
+    pub(crate) max_front: usize,
+    /// Scalars of the update-matrix stack of the frontal factorisation.
+    pub(crate) stack_len: usize,
     /// Fingerprint of the pattern analysed ([`pattern_fingerprint`]).
     pattern: u64,
 }
@@ -101,12 +123,38 @@ impl LdltSymbolic {
             let next = col_ptr[k].checked_add(lnz[k]).ok_or(Error::OutOfMemory)?;
             col_ptr.push(next);
         }
+        // Second traversal: row k joins the pattern of every column in its reach.
+        let mut row_idx = Vec::new();
+        row_idx.try_reserve_exact(col_ptr[n])?;
+        row_idx.resize(col_ptr[n], 0);
+        let mut fill = col_ptr[..n].to_vec();
+        for k in 0..n {
+            flag[k] = n + k;
+            for &j in a.row(perm[k]).0 {
+                let mut i = pinv[j];
+                if i < k {
+                    while flag[i] != n + k {
+                        row_idx[fill[i]] = k;
+                        fill[i] += 1;
+                        flag[i] = n + k;
+                        i = parent[i];
+                    }
+                }
+            }
+        }
+        let (sn_start, sn_post, sn_children, max_front, stack_len) = supernodes(&parent, &lnz)?;
         Ok(LdltSymbolic {
             n,
             perm,
             pinv,
             parent,
             col_ptr,
+            row_idx,
+            sn_start,
+            sn_post,
+            sn_children,
+            max_front,
+            stack_len,
             pattern: pattern_fingerprint(a),
         })
     }
@@ -130,4 +178,76 @@ impl LdltSymbolic {
     pub fn perm(&self) -> &[usize] {
         &self.perm
     }
+}
+
+/// Supernodes of an elimination tree with column counts `lnz` (below the diagonal):
+/// `(starts, postorder, children counts, largest front, update-stack length)`.
+#[allow(clippy::type_complexity)]
+fn supernodes(
+    parent: &[usize],
+    lnz: &[usize],
+) -> Result<(Vec<usize>, Vec<usize>, Vec<usize>, usize, usize)> {
+    let n = parent.len();
+    let mut start = Vec::new();
+    let mut of_col = alloc::vec![0usize; n];
+    for j in 0..n {
+        if j == 0 || !(parent[j - 1] == j && lnz[j - 1] == lnz[j] + 1) {
+            start.push(j);
+        }
+        of_col[j] = start.len() - 1;
+    }
+    let ns = start.len();
+    start.push(n);
+    // Supernodal tree: the parent of a supernode holds the parent of its last column.
+    let sp: Vec<usize> = (0..ns)
+        .map(|s| match parent[start[s + 1] - 1] {
+            NONE => NONE,
+            p => of_col[p],
+        })
+        .collect();
+    // Children lists (ascending), then an iterative depth-first postorder from each root.
+    let mut head = alloc::vec![NONE; ns];
+    let mut next = alloc::vec![NONE; ns];
+    let mut children = alloc::vec![0usize; ns];
+    for s in (0..ns).rev() {
+        if sp[s] != NONE {
+            next[s] = head[sp[s]];
+            head[sp[s]] = s;
+            children[sp[s]] += 1;
+        }
+    }
+    let mut post = Vec::with_capacity(ns);
+    let mut stack = Vec::new();
+    for root in (0..ns).filter(|&s| sp[s] == NONE) {
+        stack.push(root);
+        while let Some(&s) = stack.last() {
+            match head[s] {
+                NONE => {
+                    post.push(s);
+                    stack.pop();
+                }
+                c => {
+                    head[s] = next[c];
+                    stack.push(c);
+                }
+            }
+        }
+    }
+    // The update stack: each supernode pops its children's update matrices and pushes its
+    // own (order = the rows below the supernode).
+    let mut sizes: Vec<usize> = Vec::new();
+    let (mut top, mut peak, mut front) = (0usize, 0usize, 0usize);
+    for &s in &post {
+        for _ in 0..children[s] {
+            top -= sizes.pop().unwrap_or(0);
+        }
+        let below = lnz[start[s + 1] - 1];
+        front = front.max(start[s + 1] - start[s] + below);
+        let u = below.checked_mul(below).ok_or(Error::OutOfMemory)?;
+        top = top.checked_add(u).ok_or(Error::OutOfMemory)?;
+        sizes.push(u);
+        peak = peak.max(top);
+    }
+    front.checked_mul(front).ok_or(Error::OutOfMemory)?;
+    Ok((start, post, children, front, peak))
 }

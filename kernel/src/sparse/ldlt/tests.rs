@@ -191,3 +191,62 @@ fn mesh_laplacian_fill_is_moderate() {
     let f = Ldlt::factor(sym, &l, Some(&shift)).unwrap();
     assert_eq!(f.negative_pivots(), 0);
 }
+
+/// `L D Lᴴ` rebuilt densely from the stored factor equals `P (A + diag(shift)) Pᵀ`, and the
+/// supernodes share their patterns (column `j` of supernode `f..l`: rows `j+1..l`, then the
+/// rows below the supernode), for real and complex matrices with large fronts.
+fn reconstruct<T: Rand + Scalar<Real = f64>>(n: usize, density: f64, seed: u64) {
+    let a = random_hermitian::<T>(n, density, seed, true);
+    let sym = LdltSymbolic::new(&a).unwrap();
+    let s = &sym;
+    for (q, w) in s.sn_start.windows(2).enumerate() {
+        let (f, l) = (w[0], w[1]);
+        assert!(f < l, "empty supernode {q}");
+        let below = &s.row_idx[s.col_ptr[l - 1]..s.col_ptr[l]];
+        for j in f..l {
+            let col = &s.row_idx[s.col_ptr[j]..s.col_ptr[j + 1]];
+            let want: Vec<usize> = (j + 1..l).chain(below.iter().copied()).collect();
+            assert_eq!(col, &want[..], "column {j} of supernode {f}..{l}");
+        }
+    }
+    let shift: Vec<f64> = (0..n).map(|i| 0.5 + (i % 3) as f64).collect();
+    let fct = Ldlt::factor(sym.clone(), &a, Some(&shift)).unwrap();
+    let mut ld = alloc::vec![T::ZERO; n * n];
+    for j in 0..n {
+        ld[j * n + j] = T::ONE;
+        for p in sym.col_ptr[j]..sym.col_ptr[j + 1] {
+            ld[sym.row_idx[p] * n + j] = fct.values[p];
+        }
+    }
+    let mut worst = 0.0f64;
+    for i in 0..n {
+        let (cols, vals) = a.row(sym.perm[i]);
+        let mut row = alloc::vec![T::ZERO; n];
+        for (&c, &v) in cols.iter().zip(vals) {
+            row[sym.pinv[c]] += v;
+        }
+        row[i] += T::from_real(shift[sym.perm[i]]);
+        for j in 0..n {
+            let mut x = T::ZERO;
+            for t in 0..=i.min(j) {
+                x += ld[i * n + t].scale(fct.d[t]) * ld[j * n + t].conj();
+            }
+            worst = worst.max((x - row[j]).abs2().sqrt());
+        }
+    }
+    assert!(worst < 1e-12, "|LDLᴴ − PAPᵀ| = {worst:e} (n = {n})");
+}
+
+#[test]
+fn factor_reconstructs_the_matrix() {
+    for (n, density, seed) in [
+        (1, 0.0, 1),
+        (7, 0.5, 2),
+        (60, 0.05, 3),
+        (90, 0.3, 4),
+        (150, 0.02, 5),
+    ] {
+        reconstruct::<f64>(n, density, seed);
+        reconstruct::<Complex64>(n, density, seed + 100);
+    }
+}
