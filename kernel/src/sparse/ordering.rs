@@ -127,11 +127,13 @@ pub fn nested_dissection<T: Scalar>(a: &Csr<T>) -> Vec<usize> {
             mark[v] = tag;
             level[v] = u32::MAX;
         }
-        // Split into connected components first.
+        // Split into connected components first (the breadth-first search that finds a
+        // connected piece is also the first sweep of its pseudo-peripheral search).
         let mut comps: Vec<Vec<usize>> = Vec::new();
+        let mut first_depth = 0;
         for &v in &piece {
             if level[v] == u32::MAX {
-                bfs(&g, &mark, tag, v, &mut level, &mut order);
+                first_depth = bfs(&g, &mark, tag, v, &mut level, &mut order);
                 comps.push(order.clone());
             }
         }
@@ -145,9 +147,10 @@ pub fn nested_dissection<T: Scalar>(a: &Csr<T>) -> Vec<usize> {
             continue;
         }
         let comp = comps.pop().unwrap_or_default();
+        let (root, depth) =
+            pseudo_peripheral(&g, &mark, tag, comp[0], first_depth, &mut level, &mut order);
         if comp.len() <= LEAF_SIZE {
             // Reverse Cuthill–McKee from a pseudo-peripheral vertex.
-            let root = pseudo_peripheral(&g, &mark, tag, comp[0], &mut level, &mut order);
             for &v in &comp {
                 level[v] = u32::MAX;
             }
@@ -157,11 +160,7 @@ pub fn nested_dissection<T: Scalar>(a: &Csr<T>) -> Vec<usize> {
             }
             continue;
         }
-        let root = pseudo_peripheral(&g, &mark, tag, comp[0], &mut level, &mut order);
-        for &v in &comp {
-            level[v] = u32::MAX;
-        }
-        let depth = bfs(&g, &mark, tag, root, &mut level, &mut order);
+        // `order` and `level` hold the breadth-first search from `root`.
         if depth < 3 {
             // Too shallow to separate: order as a leaf.
             for (k, &v) in order.iter().rev().enumerate() {
@@ -213,26 +212,22 @@ pub fn nested_dissection<T: Scalar>(a: &Csr<T>) -> Vec<usize> {
     perm
 }
 
+/// A pseudo-peripheral vertex of the piece `tag` (George and Liu's search: repeatedly the
+/// farthest vertex of smallest degree, while the depth grows; at most four more sweeps), given
+/// the breadth-first search from `start` already in `order` and `level` (depth
+/// `start_depth`). Returns the vertex and its depth, with its breadth-first search left in
+/// `order` and `level`.
 fn pseudo_peripheral(
     g: &Graph,
     mark: &[u32],
     tag: u32,
     start: usize,
+    start_depth: usize,
     level: &mut [u32],
     order: &mut Vec<usize>,
-) -> usize {
-    let mut root = start;
-    let mut best_depth = 0;
-    for _ in 0..4 {
-        for &v in order.iter() {
-            level[v] = u32::MAX;
-        }
-        level[root] = u32::MAX;
-        let depth = bfs(g, mark, tag, root, level, order);
-        if depth <= best_depth {
-            break;
-        }
-        best_depth = depth;
+) -> (usize, usize) {
+    let (mut root, mut depth) = (start, start_depth);
+    for _ in 1..4 {
         // Farthest vertex of smallest degree.
         let last = level[*order.last().unwrap_or(&root)];
         let cand = order
@@ -241,12 +236,29 @@ fn pseudo_peripheral(
             .filter(|&v| level[v] == last)
             .min_by_key(|&v| g.nbrs(v).len())
             .unwrap_or(root);
-        root = cand;
+        for &v in order.iter() {
+            level[v] = u32::MAX;
+        }
+        let d = bfs(g, mark, tag, cand, level, order);
+        if d <= depth {
+            // Not deeper: keep the sweep from `cand` (its order is what the caller uses).
+            return (cand, d);
+        }
+        (root, depth) = (cand, d);
     }
+    // Four sweeps, each deeper: the last one's farthest vertex, and its sweep.
+    let last = level[*order.last().unwrap_or(&root)];
+    let cand = order
+        .iter()
+        .copied()
+        .filter(|&v| level[v] == last)
+        .min_by_key(|&v| g.nbrs(v).len())
+        .unwrap_or(root);
     for &v in order.iter() {
         level[v] = u32::MAX;
     }
-    root
+    let d = bfs(g, mark, tag, cand, level, order);
+    (cand, d)
 }
 
 /// Cuthill–McKee order (neighbours by increasing degree) from `root` into `order`.

@@ -2,12 +2,13 @@
 //!
 //! The elimination tree and the column counts come from Liu's row-by-row traversal (the
 //! reach of row `k` of `A` in the tree is the pattern of row `k` of `L`; Davis, *Direct
-//! Methods for Sparse Linear Systems*, SIAM 2006, §4.1); a second traversal writes the
-//! row indices of every column, ascending. A *fundamental supernode* is a maximal run of
+//! Methods for Sparse Linear Systems*, SIAM 2006, §4.1). A *fundamental supernode* is a maximal run of
 //! columns `j, j+1, …` where each is the only child of the next in the tree and the counts
 //! fall by one (`parent(j) = j+1`, `|L_{*j}| = |L_{*,j+1}| + 1`): the columns then share one
 //! dense pattern, so the numeric phase factors each supernode as one dense frontal matrix
-//! (see [`numeric`](super::numeric)). Supernodes are visited in a postorder of their tree,
+//! (see [`numeric`](super::numeric)). The rows below supernode `s` are those of `A` in its
+//! columns and those below its children, past its last column; every column's row
+//! indices (ascending) follow from them. Supernodes are visited in a postorder of their tree,
 //! so the frontal method's update matrices form a stack whose size is computed here.
 
 use crate::error::{Error, Result};
@@ -123,26 +124,8 @@ impl LdltSymbolic {
             let next = col_ptr[k].checked_add(lnz[k]).ok_or(Error::OutOfMemory)?;
             col_ptr.push(next);
         }
-        // Second traversal: row k joins the pattern of every column in its reach.
-        let mut row_idx = Vec::new();
-        row_idx.try_reserve_exact(col_ptr[n])?;
-        row_idx.resize(col_ptr[n], 0);
-        let mut fill = col_ptr[..n].to_vec();
-        for k in 0..n {
-            flag[k] = n + k;
-            for &j in a.row(perm[k]).0 {
-                let mut i = pinv[j];
-                if i < k {
-                    while flag[i] != n + k {
-                        row_idx[fill[i]] = k;
-                        fill[i] += 1;
-                        flag[i] = n + k;
-                        i = parent[i];
-                    }
-                }
-            }
-        }
         let (sn_start, sn_post, sn_children, max_front, stack_len) = supernodes(&parent, &lnz)?;
+        let row_idx = supernodal_pattern(a, &perm, &pinv, &parent, &col_ptr, &sn_start)?;
         Ok(LdltSymbolic {
             n,
             perm,
@@ -250,4 +233,79 @@ fn supernodes(
     }
     front.checked_mul(front).ok_or(Error::OutOfMemory)?;
     Ok((start, post, children, front, peak))
+}
+
+/// Row indices of `L` by column, from the supernodes: the rows below supernode `s`
+/// (columns `f..l`) are the rows `> l − 1` of `A`'s columns `f..l` (in the permuted order)
+/// and of the rows below its children; column `j` of `s` holds `j+1..l` and then those.
+fn supernodal_pattern<T: Scalar>(
+    a: &Csr<T>,
+    perm: &[usize],
+    pinv: &[usize],
+    parent: &[usize],
+    col_ptr: &[usize],
+    start: &[usize],
+) -> Result<Vec<usize>> {
+    let n = perm.len();
+    let mut row_idx = Vec::new();
+    row_idx.try_reserve_exact(col_ptr[n])?;
+    row_idx.resize(col_ptr[n], 0);
+    // Children of each supernode (by the last column's parent), as linked lists.
+    let ns = start.len() - 1;
+    let mut of_col = alloc::vec![0usize; n];
+    for s in 0..ns {
+        of_col[start[s]..start[s + 1]].fill(s);
+    }
+    let mut head = alloc::vec![NONE; ns];
+    let mut next = alloc::vec![NONE; ns];
+    for s in (0..ns).rev() {
+        let p = parent[start[s + 1] - 1];
+        if p != NONE {
+            let q = of_col[p];
+            next[s] = head[q];
+            head[q] = s;
+        }
+    }
+    let mut mark = alloc::vec![NONE; n];
+    let mut rows: Vec<usize> = Vec::new();
+    for s in 0..ns {
+        let (f, l) = (start[s], start[s + 1]);
+        rows.clear();
+        for j in f..l {
+            for &c in a.row(perm[j]).0 {
+                let i = pinv[c];
+                if i >= l && mark[i] != s {
+                    mark[i] = s;
+                    rows.push(i);
+                }
+            }
+        }
+        let mut c = head[s];
+        while c != NONE {
+            let cl = start[c + 1];
+            for q in col_ptr[cl - 1]..col_ptr[cl] {
+                let i = row_idx[q];
+                if i >= l && mark[i] != s {
+                    mark[i] = s;
+                    rows.push(i);
+                }
+            }
+            c = next[c];
+        }
+        rows.sort_unstable();
+        for j in f..l {
+            let (p0, p1) = (col_ptr[j], col_ptr[j + 1]);
+            if p1 - p0 != (l - 1 - j) + rows.len() {
+                return Err(Error::InvalidParameter {
+                    what: "LDLT analysis: supernode pattern disagrees with the column counts",
+                });
+            }
+            let col = &mut row_idx[p0..p1];
+            for (t, x) in col[..l - 1 - j].iter_mut().enumerate() {
+                *x = j + 1 + t;
+            }
+            col[l - 1 - j..].copy_from_slice(&rows);
+        }
+    }
+    Ok(row_idx)
 }
