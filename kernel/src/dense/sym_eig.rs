@@ -59,6 +59,22 @@ pub fn sym_eig(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<
     Ok(())
 }
 
+/// Eigenvalues (ascending, into `d`) of the symmetric tridiagonal matrix with diagonal
+/// `d` and off-diagonal `off` (`off[i]` couples `i` and `i + 1`; `off` is overwritten):
+/// the implicit QL iteration of [`sym_eig`] without eigenvectors.
+pub(crate) fn tridiagonal_eigenvalues(d: &mut [f64], off: &mut [f64]) -> Result<()> {
+    let n = d.len();
+    if n == 0 {
+        return Ok(());
+    }
+    // `tql2` takes the off-diagonal shifted by one (as `tred2` leaves it).
+    for i in (1..n).rev() {
+        off[i] = off[i - 1];
+    }
+    off[0] = 0.0;
+    tql2(None, n, d, off)
+}
+
 multiversion! {
     /// Householder reduction, then QL on the eigenvector columns (transposed so that each
     /// column is contiguous). The rotations and reflections are long vector loops: on
@@ -75,7 +91,7 @@ fn reduce_and_iterate_impl(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]
     // symmetric input that is the same matrix) and so leaves `Vᵀ` in row-major order,
     // which is the layout `tql2` works on.
     tred2(a, n, d, e);
-    tql2(a, n, d, e)?;
+    tql2(Some(a), n, d, e)?;
     transpose_square(a, n);
     Ok(())
 }
@@ -258,10 +274,11 @@ fn rotate_pair(
     }
 }
 
-/// Implicit QL on the tridiagonal `(d, e)`, accumulating into `vt`, which holds the
-/// eigenvector matrix transposed (row `i` of `vt` is column `i` of `V`).
+/// Implicit QL on the tridiagonal `(d, e)`, accumulating into `vt` when given, which holds
+/// the eigenvector matrix transposed (row `i` of `vt` is column `i` of `V`). Without `vt`
+/// the eigenvalues are the same bits (the rotations of `d` and `e` do not depend on it).
 #[inline(always)]
-fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
+fn tql2(mut vt: Option<&mut [f64]>, n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
     for i in 1..n {
         e[i - 1] = e[i];
     }
@@ -333,6 +350,10 @@ fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
                         None => pending = Some((i, c, s)),
                         Some((j, c1, s1)) => {
                             debug_assert_eq!(j, i + 1);
+                            let Some(vt) = vt.as_deref_mut() else {
+                                pending = Some((i, c, s));
+                                continue;
+                            };
                             let (lo, hi) = vt.split_at_mut((i + 1) * n);
                             let (mid, hi) = hi.split_at_mut(n);
                             let (r0, r1, r2) = (&mut lo[i * n..(i + 1) * n], mid, &mut hi[..n]);
@@ -340,7 +361,7 @@ fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
                         }
                     }
                 }
-                if let Some((i, c, s)) = pending {
+                if let (Some((i, c, s)), Some(vt)) = (pending, vt.as_deref_mut()) {
                     let (lo, hi) = vt.split_at_mut((i + 1) * n);
                     rotate(&mut lo[i * n..(i + 1) * n], &mut hi[..n], c, s);
                 }
@@ -368,8 +389,10 @@ fn tql2(vt: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> Result<()> {
         if k != i {
             d[k] = d[i];
             d[i] = p;
-            for r in 0..n {
-                vt.swap(i * n + r, k * n + r);
+            if let Some(vt) = vt.as_deref_mut() {
+                for r in 0..n {
+                    vt.swap(i * n + r, k * n + r);
+                }
             }
         }
     }

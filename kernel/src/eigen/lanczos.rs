@@ -19,7 +19,7 @@
 //! and for complex scalars with `b = 1` the Lanczos coefficients are real (complex blocks
 //! are refused).
 
-use crate::dense::sym_eig;
+use crate::dense::{band_eig_req, band_eig_values, band_eig_vectors, is_banded, sym_eig, MAX_BAND};
 use crate::error::{Error, Result};
 use crate::scalar::Scalar;
 
@@ -153,7 +153,12 @@ pub fn lanczos_req<T: Scalar>(
         + (m + b).max(p.max_deflate) * b // H
         + CHUNK * m          // rotation scratch
         + op_work;
-    let reals = 2 * m * m + 4 * m + b * b + 2 * b + gemm_req() * p.threads.clamp(1, 2);
+    let reals = 2 * m * m
+        + 4 * m
+        + b * b
+        + 2 * b
+        + band_eig_req(m, b.min(MAX_BAND))
+        + gemm_req() * p.threads.clamp(1, 2);
     Ok((scalars, reals))
 }
 
@@ -449,6 +454,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     let (res, rr) = split(rr, m);
     let (order, rr) = split(rr, m);
     let (r, rr) = split(rr, b * b + 2 * b);
+    let (bw, rr) = split(rr, band_eig_req(m, b.min(MAX_BAND)));
     let (gw, _) = split(rr, gemm_req() * params.threads.clamp(1, 2));
 
     let mut rng = SplitMix(params.seed);
@@ -514,7 +520,15 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
                 s[c * m + i] = a;
             }
         }
-        sym_eig(s, m, d, e)?;
+        // Without restarts the projected matrix is banded (block tridiagonal): its
+        // eigenvalues, and below only the wanted eigenvectors, come from `band_eig`;
+        // otherwise the dense decomposition.
+        let banded = b <= MAX_BAND && is_banded(s, m, b);
+        if banded {
+            band_eig_values(s, m, b, d, bw)?;
+        } else {
+            sym_eig(s, m, d, e)?;
+        }
         // Wanted order of the Ritz values: q ↦ column order[q].
         for q in 0..m {
             order[q] = (m - 1 - q) as f64;
@@ -541,14 +555,26 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
                 order[p] = x;
             }
         }
+        // The wanted Ritz vectors' coefficients: with `band_eig`, the first k of them
+        // (as the rows of `t`, the layout `select_columns` makes).
+        if banded {
+            band_eig_vectors(m, b, d, &order[..k], t, bw)?;
+        }
+        let coef = |q: usize, row: usize, s: &[f64], t: &[f64]| {
+            if banded {
+                t[q * m + row]
+            } else {
+                s[row * m + order[q] as usize]
+            }
+        };
         let mut nconv = 0;
-        for q in 0..m {
+        for q in 0..if banded { k } else { m } {
             let col = order[q] as usize;
             let mut acc = 0.0;
             for row in 0..b {
                 let mut x = 0.0;
                 for c in row..b {
-                    x += r[row * b + c] * s[(m - b + c) * m + col];
+                    x += r[row * b + c] * coef(q, m - b + c, s, t);
                 }
                 acc += x * x;
             }
@@ -562,7 +588,9 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
                 theta[q] = d[order[q] as usize];
             }
             // Ritz vectors V S_sel; the chosen columns of S, transposed, go into T's space.
-            select_columns(s, m, k, order, t);
+            if !banded {
+                select_columns(s, m, k, order, t);
+            }
             // With two threads, each forms half of the columns (its own GEMM workspace).
             let (gw0, gw1) = gw.split_at_mut(gemm_req());
             let half = if gw1.is_empty() { k } else { k / 2 };
@@ -605,7 +633,11 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
         }
         // V[:, 0..l] ← V[:, 0..m] · S_sel (row chunks, in place); T is rebuilt below, so
         // its space holds S_selᵀ meanwhile.
-        select_columns(s, m, l, order, t);
+        if banded {
+            band_eig_vectors(m, b, d, &order[..l], t, bw)?;
+        } else {
+            select_columns(s, m, l, order, t);
+        }
         let mut r0 = 0;
         while r0 < n {
             let r1 = (r0 + CHUNK).min(n);
