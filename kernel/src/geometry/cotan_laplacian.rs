@@ -12,7 +12,8 @@
 
 use super::half_cot;
 use crate::mesh::TriMesh;
-use crate::sparse::{Csr, Triplets};
+use crate::sparse::Csr;
+use alloc::vec::Vec;
 
 /// The denominator guard DiffusionNet passes to potpourri3d.
 pub const COTAN_DENOM_EPS: f64 = 1e-10;
@@ -21,8 +22,63 @@ pub const COTAN_DENOM_EPS: f64 = 1e-10;
 pub fn cotan_laplacian(mesh: &TriMesh, denom_eps: f64) -> Csr<f64> {
     let n = mesh.n_vertices();
     let v = mesh.vertices();
-    let mut t = Triplets::with_capacity(n, n, 12 * mesh.n_faces());
-    for f in mesh.faces() {
+    let faces = mesh.faces();
+    // The pattern: each row's columns (the diagonal and the vertices sharing a face edge),
+    // gathered by a counting pass, then sorted and deduplicated row by row.
+    let mut start = alloc::vec![0usize; n + 1];
+    for f in faces {
+        for c in 0..3 {
+            let (i, j) = (f[c] as usize, f[(c + 1) % 3] as usize);
+            start[i + 1] += 2;
+            start[j + 1] += 2;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut next = start.clone();
+    let mut cols = alloc::vec![0u32; start[n]];
+    for f in faces {
+        for c in 0..3 {
+            let (i, j) = (f[c] as usize, f[(c + 1) % 3] as usize);
+            for (r, x) in [(i, i), (j, j), (i, j), (j, i)] {
+                cols[next[r]] = x as u32;
+                next[r] += 1;
+            }
+        }
+    }
+    let mut indptr = Vec::with_capacity(n + 1);
+    let mut indices: Vec<usize> = Vec::with_capacity(start[n] / 2);
+    indptr.push(0);
+    for r in 0..n {
+        let row = &mut cols[start[r]..start[r + 1]];
+        for k in 1..row.len() {
+            let x = row[k];
+            let mut p = k;
+            while p > 0 && row[p - 1] > x {
+                row[p] = row[p - 1];
+                p -= 1;
+            }
+            row[p] = x;
+        }
+        let mut last = u32::MAX;
+        for &c in row.iter() {
+            if c != last {
+                indices.push(c as usize);
+                last = c;
+            }
+        }
+        indptr.push(indices.len());
+    }
+    // The values, accumulated in the order `Triplets` would sum them (face by face, each
+    // corner's four entries in turn), from −0 so that the first term is kept exactly: the
+    // same bits as assembling the same entries through `Triplets::into_csr`.
+    let mut data = alloc::vec![-0.0f64; indices.len()];
+    let pos = |r: usize, c: usize| -> usize {
+        let row = &indices[indptr[r]..indptr[r + 1]];
+        indptr[r] + row.iter().position(|&x| x == c).unwrap_or(0)
+    };
+    for f in faces {
         for c in 0..3 {
             let (i, j, k) = (
                 f[c] as usize,
@@ -30,11 +86,11 @@ pub fn cotan_laplacian(mesh: &TriMesh, denom_eps: f64) -> Csr<f64> {
                 f[(c + 2) % 3] as usize,
             );
             let w = half_cot(v[i], v[j], v[k], denom_eps);
-            t.push(i, i, w);
-            t.push(j, j, w);
-            t.push(i, j, -w);
-            t.push(j, i, -w);
+            data[pos(i, i)] += w;
+            data[pos(j, j)] += w;
+            data[pos(i, j)] += -w;
+            data[pos(j, i)] += -w;
         }
     }
-    t.into_csr()
+    Csr::from_parts_unchecked(n, n, indptr, indices, data)
 }

@@ -361,3 +361,49 @@ fn awkward_topologies_give_finite_hermitian_operators() {
     );
     assert!(p.boundary[5]);
 }
+
+/// The direct CSR assembly of the cotan Laplacian gives the same bits, pattern and order
+/// as summing the same per-corner entries through `Triplets` (the definition).
+#[test]
+fn cotan_assembly_matches_triplets() {
+    use crate::mesh::shapes::demo_blob;
+    use crate::sparse::Triplets;
+    // A closed mesh, one with a boundary, and one with a duplicated face (a non-manifold
+    // edge: three faces) and a vertex used by no face.
+    let mut extra = grid(5, 4);
+    let mut faces = extra.faces().to_vec();
+    faces.push(faces[3]);
+    let mut verts = extra.vertices().to_vec();
+    verts.push([9.0, 9.0, 9.0]);
+    extra = crate::mesh::TriMesh::new(verts, faces).unwrap();
+    for m in [icosphere(2), grid(7, 3), demo_blob(1), extra] {
+        let n = m.n_vertices();
+        let v = m.vertices();
+        let mut t = Triplets::new(n, n);
+        for f in m.faces() {
+            for c in 0..3 {
+                let (i, j, k) = (
+                    f[c] as usize,
+                    f[(c + 1) % 3] as usize,
+                    f[(c + 2) % 3] as usize,
+                );
+                let w = super::half_cot(v[i], v[j], v[k], COTAN_DENOM_EPS);
+                t.push(i, i, w);
+                t.push(j, j, w);
+                t.push(i, j, -w);
+                t.push(j, i, -w);
+            }
+        }
+        let want = t.into_csr();
+        let got = cotan_laplacian(&m, COTAN_DENOM_EPS);
+        assert_eq!(got.indptr(), want.indptr());
+        assert_eq!(got.indices(), want.indices());
+        let bits = |c: &crate::sparse::Csr<f64>| {
+            c.data()
+                .iter()
+                .map(|x| x.to_bits())
+                .collect::<alloc::vec::Vec<_>>()
+        };
+        assert_eq!(bits(&got), bits(&want));
+    }
+}
