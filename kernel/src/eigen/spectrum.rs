@@ -971,28 +971,41 @@ pub fn generalized_smallest_with<T: Scalar<Real = f64>>(
     }
     all.sort_by(|x, y| x.0.partial_cmp(&y.0).unwrap_or(core::cmp::Ordering::Equal));
     let mut values = Vec::with_capacity(k);
-    let mut vectors = alloc::vec![T::ZERO; n * k];
     let chosen = &all[..k.min(all.len())];
     for &(l, _, _) in chosen {
         values.push(if params.clip_negative { l.max(0.0) } else { l });
     }
-    // Column-major parts into the row-major result, eight columns at a time: each row's
-    // eight destinations share a cache line (one column at a time wrote every line of the
-    // n × k result eight times, a strided pass each).
-    for (b, group) in chosen.chunks(8).enumerate() {
-        let col0 = b * 8;
-        for c in 0..parts.len() {
-            let (rows, vecs, nc) = &parts[c];
-            for (li, &gi) in rows.iter().enumerate() {
-                let dst = &mut vectors[gi * k + col0..gi * k + col0 + group.len()];
-                for (t, &(_, cc, q)) in group.iter().enumerate() {
-                    if cc == c {
-                        dst[t] = vecs[q * nc + li];
+    let vectors = if ncomp == 1 {
+        // One component: every entry comes from its column-major vectors; the row-major
+        // result is written in order (each row's reads stay within the lines of the
+        // previous rows), without zeroing it first.
+        let (_, vecs, nc) = &parts[0];
+        let mut out = Vec::with_capacity(n * chosen.len());
+        for gi in 0..n {
+            out.extend(chosen.iter().map(|&(_, _, q)| vecs[q * nc + gi]));
+        }
+        out
+    } else {
+        let mut vectors = alloc::vec![T::ZERO; n * k];
+        // Column-major parts into the row-major result, eight columns at a time: each
+        // row's eight destinations share a cache line (one column at a time wrote every
+        // line of the n × k result eight times, a strided pass each).
+        for (b, group) in chosen.chunks(8).enumerate() {
+            let col0 = b * 8;
+            for c in 0..parts.len() {
+                let (rows, vecs, nc) = &parts[c];
+                for (li, &gi) in rows.iter().enumerate() {
+                    let dst = &mut vectors[gi * k + col0..gi * k + col0 + group.len()];
+                    for (t, &(_, cc, q)) in group.iter().enumerate() {
+                        if cc == c {
+                            dst[t] = vecs[q * nc + li];
+                        }
                     }
                 }
             }
         }
-    }
+        vectors
+    };
     Ok(EigenPairs {
         values,
         vectors,
