@@ -139,18 +139,9 @@ pub fn precompute_npz(
 /// diagonal), made without the Laplacian's values.
 fn edge_analysis(mesh: &duofm_kernel::mesh::TriMesh) -> duofm_kernel::Result<LdltSymbolic> {
     let n = mesh.n_vertices();
-    let mut t = duofm_kernel::sparse::Triplets::with_capacity(n, n, 6 * mesh.n_faces() + n);
-    for f in mesh.faces() {
-        for e in 0..3 {
-            let (i, j) = (f[e] as usize, f[(e + 1) % 3] as usize);
-            t.push(i, j, 1.0f64);
-            t.push(j, i, 1.0);
-        }
-    }
-    for i in 0..n {
-        t.push(i, i, 1.0);
-    }
-    LdltSymbolic::new(&t.into_csr())
+    let (indptr, indices) = duofm_kernel::geometry::graph_pattern(mesh);
+    let ones = vec![1.0f64; indices.len()];
+    LdltSymbolic::new(&duofm_kernel::sparse::Csr::from_parts(n, n, indptr, indices, ones)?)
 }
 
 /// The archive with the mesh and its operators (every array but the spectra).

@@ -23,8 +23,38 @@ pub fn cotan_laplacian(mesh: &TriMesh, denom_eps: f64) -> Csr<f64> {
     let n = mesh.n_vertices();
     let v = mesh.vertices();
     let faces = mesh.faces();
-    // The pattern: each row's columns (the diagonal and the vertices sharing a face edge),
-    // gathered by a counting pass, then sorted and deduplicated row by row.
+    let (indptr, indices) = graph_pattern(mesh);
+    // The values, accumulated in the order `Triplets` would sum them (face by face, each
+    // corner's four entries in turn), from −0 so that the first term is kept exactly: the
+    // same bits as assembling the same entries through `Triplets::into_csr`.
+    let mut data = alloc::vec![-0.0f64; indices.len()];
+    let pos = |r: usize, c: usize| -> usize {
+        let row = &indices[indptr[r]..indptr[r + 1]];
+        indptr[r] + row.iter().position(|&x| x == c).unwrap_or(0)
+    };
+    for f in faces {
+        for c in 0..3 {
+            let (i, j, k) = (
+                f[c] as usize,
+                f[(c + 1) % 3] as usize,
+                f[(c + 2) % 3] as usize,
+            );
+            let w = half_cot(v[i], v[j], v[k], denom_eps);
+            data[pos(i, i)] += w;
+            data[pos(j, j)] += w;
+            data[pos(i, j)] += -w;
+            data[pos(j, i)] += -w;
+        }
+    }
+    Csr::from_parts_unchecked(n, n, indptr, indices, data)
+}
+
+/// The pattern of [`cotan_laplacian`] (and of every operator on the same graph): each
+/// row's columns, ascending — the vertex itself and the vertices sharing a face edge with
+/// it (`indptr`, `indices`), by a counting pass and a per-row insertion sort.
+pub fn graph_pattern(mesh: &TriMesh) -> (Vec<usize>, Vec<usize>) {
+    let n = mesh.n_vertices();
+    let faces = mesh.faces();
     let mut start = alloc::vec![0usize; n + 1];
     for f in faces {
         for c in 0..3 {
@@ -70,27 +100,5 @@ pub fn cotan_laplacian(mesh: &TriMesh, denom_eps: f64) -> Csr<f64> {
         }
         indptr.push(indices.len());
     }
-    // The values, accumulated in the order `Triplets` would sum them (face by face, each
-    // corner's four entries in turn), from −0 so that the first term is kept exactly: the
-    // same bits as assembling the same entries through `Triplets::into_csr`.
-    let mut data = alloc::vec![-0.0f64; indices.len()];
-    let pos = |r: usize, c: usize| -> usize {
-        let row = &indices[indptr[r]..indptr[r + 1]];
-        indptr[r] + row.iter().position(|&x| x == c).unwrap_or(0)
-    };
-    for f in faces {
-        for c in 0..3 {
-            let (i, j, k) = (
-                f[c] as usize,
-                f[(c + 1) % 3] as usize,
-                f[(c + 2) % 3] as usize,
-            );
-            let w = half_cot(v[i], v[j], v[k], denom_eps);
-            data[pos(i, i)] += w;
-            data[pos(j, j)] += w;
-            data[pos(i, j)] += -w;
-            data[pos(j, i)] += -w;
-        }
-    }
-    Csr::from_parts_unchecked(n, n, indptr, indices, data)
+    (indptr, indices)
 }

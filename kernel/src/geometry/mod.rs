@@ -31,7 +31,7 @@ mod vertex_normals;
 
 pub use complex_gradient::complex_gradient;
 pub use connection_laplacian::connection_laplacian;
-pub use cotan_laplacian::{cotan_laplacian, COTAN_DENOM_EPS};
+pub use cotan_laplacian::{cotan_laplacian, graph_pattern, COTAN_DENOM_EPS};
 pub use grad_ops::{diffusionnet_gradients, GRAD_EPS_REG};
 pub use mass_lumped::{mass_lumped, vertex_areas_barycentric, MASS_EPS};
 pub use mass_voronoi::mass_voronoi;
