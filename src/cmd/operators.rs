@@ -141,7 +141,9 @@ fn edge_analysis(mesh: &duofm_kernel::mesh::TriMesh) -> duofm_kernel::Result<Ldl
     let n = mesh.n_vertices();
     let (indptr, indices) = duofm_kernel::geometry::graph_pattern(mesh);
     let ones = vec![1.0f64; indices.len()];
-    LdltSymbolic::new(&duofm_kernel::sparse::Csr::from_parts(n, n, indptr, indices, ones)?)
+    LdltSymbolic::new(&duofm_kernel::sparse::Csr::from_parts(
+        n, n, indptr, indices, ones,
+    )?)
 }
 
 /// The archive with the mesh and its operators (every array but the spectra).

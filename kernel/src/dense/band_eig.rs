@@ -28,7 +28,7 @@ const BAND_NOISE: f64 = 1e-12;
 
 /// Scratch reals of [`band_eig`] for order `n` and half-bandwidth `b`.
 pub fn band_eig_req(n: usize, b: usize) -> usize {
-    n * n + n * (3 * b + 1) + 5 * n + 1
+    2 * n * n + 2 * n + 1 + 2 * (n * (3 * b + 1) + 3 * n)
 }
 
 /// Whether the symmetric row-major `a` (`n × n`) is banded with half-bandwidth `b` up to
@@ -55,7 +55,7 @@ pub fn band_eig(
     work: &mut [f64],
 ) -> Result<()> {
     band_eig_values(a, n, b, d, work)?;
-    band_eig_vectors(n, b, d, want, out, work)
+    band_eig_vectors(n, b, d, want, out, work, 1)
 }
 
 /// The eigenvalues of [`band_eig`] (ascending, into `d`); the scaled band stays in `work`
@@ -88,14 +88,15 @@ pub fn band_eig_values(
         });
     }
     let b = b.clamp(1, n);
+    // The layout shared with `band_eig_vectors`: t (n²) | off (n) | mask (n) | exponent.
     let (t, rest) = work.split_at_mut(n * n);
-    let (_, rest) = rest.split_at_mut(n * (3 * b + 1));
     let (off, rest) = rest.split_at_mut(n);
+    let (_, rest) = rest.split_at_mut(n);
     // The band part, scaled by a power of two bringing the largest entry into [0.5, 1)
     // (exact; as `sym_eig`, against under- and overflow of the squares); the exponent is
     // kept in the last slot (NaN for the zero matrix).
     let amax = a[..n * n].iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
-    let last = rest.len() - 1;
+    let last = 0;
     if amax == 0.0 {
         d[..n].fill(0.0);
         rest[last] = f64::NAN;
@@ -127,7 +128,9 @@ pub fn band_eig_values(
 }
 
 /// The eigenvectors of [`band_eig`] for `want`, after [`band_eig_values`] (same `n`, `b`,
-/// `d` and `work`).
+/// `d` and `work`). With `threads ≥ 2` the wanted eigenvalues are split at a gap between
+/// clusters near the middle and the two halves solved on two threads (the same results:
+/// no vector depends on another half's).
 pub fn band_eig_vectors(
     n: usize,
     b: usize,
@@ -135,6 +138,7 @@ pub fn band_eig_vectors(
     want: &[f64],
     out: &mut [f64],
     work: &mut [f64],
+    threads: usize,
 ) -> Result<()> {
     let nw = want.len();
     if d.len() < n || out.len() < nw * n || work.len() < band_eig_req(n, b) || nw > n {
@@ -154,12 +158,14 @@ pub fn band_eig_vectors(
     }
     let b = b.clamp(1, n);
     let (t, rest) = work.split_at_mut(n * n);
-    let (lu, rest) = rest.split_at_mut(n * (3 * b + 1));
     let (_, rest) = rest.split_at_mut(n);
     let (mask, rest) = rest.split_at_mut(n);
-    let (piv, rest) = rest.split_at_mut(2 * n);
-    let (x, rest) = rest.split_at_mut(n);
-    let exp = rest[rest.len() - 1];
+    let (expw, rest) = rest.split_at_mut(1);
+    let (rows, rest) = rest.split_at_mut(n * n);
+    let per = n * (3 * b + 1) + 3 * n;
+    let (s0, rest) = rest.split_at_mut(per);
+    let (s1, _) = rest.split_at_mut(per);
+    let exp = expw[0];
     if exp.is_nan() {
         // The zero matrix: every unit vector is an eigenvector.
         for (q, &j) in want.iter().enumerate() {
@@ -184,29 +190,92 @@ pub fn band_eig_vectors(
         }
         mask[j] = (q + 1) as f64;
     }
-    let eps = f64::EPSILON;
-    let ortol = 1e-3 * onenrm;
-    let dtpcrt = libm::sqrt(0.1 / n as f64);
-    let tiny = eps * onenrm.max(f64::MIN_POSITIVE);
-    // (cluster start, previous wanted eigenvalue), in the scaled units.
-    let mut cluster: Option<(usize, f64)> = None;
-    for j in 0..n {
-        if mask[j] == 0.0 {
-            continue;
+    let c = Consts {
+        n,
+        b,
+        exp,
+        onenrm,
+        ortol: 1e-3 * onenrm,
+        dtpcrt: libm::sqrt(0.1 / n as f64),
+        tiny: f64::EPSILON * onenrm.max(f64::MIN_POSITIVE),
+    };
+    // The split: the first wanted eigenvalue, past half of them, that starts a cluster.
+    let scaled = |j: usize| libm::ldexp(d[j], -exp);
+    let mut split = n;
+    let (mut count, mut prev) = (0usize, None::<usize>);
+    for j in (0..n).filter(|&j| mask[j] != 0.0) {
+        if threads >= 2 && 2 * count >= nw {
+            if let Some(p) = prev {
+                if scaled(j) - scaled(p) > c.ortol {
+                    split = j;
+                    break;
+                }
+            }
         }
-        let mut lam = libm::ldexp(d[j], -exp);
+        count += 1;
+        prev = Some(j);
+    }
+    let (rows0, rows1) = rows.split_at_mut(count * n);
+    let (t, mask) = (&*t, &*mask);
+    let (r0, r1) = crate::par::join(
+        threads,
+        || inverse_iterations(t, d, mask, 0..split, &c, rows0, s0),
+        || inverse_iterations(t, d, mask, split..n, &c, rows1, s1),
+    );
+    r0?;
+    r1?;
+    // Into `out`, in the order of `want`.
+    for (r, j) in (0..n).filter(|&j| mask[j] != 0.0).enumerate() {
+        let q = mask[j] as usize - 1;
+        out[q * n..(q + 1) * n].copy_from_slice(&rows[r * n..(r + 1) * n]);
+    }
+    Ok(())
+}
+
+/// Quantities shared by the inverse iterations of one matrix (scaled units).
+struct Consts {
+    n: usize,
+    b: usize,
+    exp: i32,
+    onenrm: f64,
+    ortol: f64,
+    dtpcrt: f64,
+    tiny: f64,
+}
+
+/// Inverse iteration for the wanted eigenvalues with indices in `range` (ascending), the
+/// unit vectors into consecutive rows of `rows`; `scratch` holds `n(3b+1) + 3n` reals.
+fn inverse_iterations(
+    t: &[f64],
+    d: &[f64],
+    mask: &[f64],
+    range: core::ops::Range<usize>,
+    c: &Consts,
+    rows: &mut [f64],
+    scratch: &mut [f64],
+) -> Result<()> {
+    let (n, b) = (c.n, c.b);
+    let eps = f64::EPSILON;
+    let (lu, rest) = scratch.split_at_mut(n * (3 * b + 1));
+    let (piv, rest) = rest.split_at_mut(2 * n);
+    let (x, _) = rest.split_at_mut(n);
+    // (first row of the current cluster, previous wanted eigenvalue).
+    let mut cluster: Option<(usize, f64)> = None;
+    let mut row = 0;
+    for j in range.filter(|&j| mask[j] != 0.0) {
+        let mut lam = libm::ldexp(d[j], -c.exp);
         let first = match cluster {
-            Some((start, prev)) if lam - prev <= ortol => {
+            Some((start, prev)) if lam - prev <= c.ortol => {
                 let pertol = 10.0 * libm::fabs(eps * lam);
                 if lam - prev < pertol {
                     lam = prev + pertol;
                 }
                 start
             }
-            _ => j,
+            _ => row,
         };
         cluster = Some((first, lam));
-        band_lu(t, n, b, lam, tiny, lu, piv);
+        band_lu(t, n, b, lam, c.tiny, lu, piv);
         // A fixed pseudo-random start (LAPACK draws one too).
         let mut seed = 0x9E37_79B9_7F4A_7C15u64 ^ (j as u64).wrapping_mul(0xD134_2543_DE82_EF95);
         for xi in x.iter_mut() {
@@ -224,24 +293,18 @@ pub fn band_eig_vectors(
                 x[j] = 1.0;
                 continue;
             }
-            let scale = onenrm.max(f64::MIN_POSITIVE) * unn.max(eps) / norm1;
+            let scale = c.onenrm.max(f64::MIN_POSITIVE) * unn.max(eps) / norm1;
             x.iter_mut().for_each(|v| *v *= scale);
             band_solve(lu, n, b, piv, x);
-            // Against the earlier wanted vectors of the cluster (rows of `out`, already
-            // normalised).
-            for q in first..j {
-                if mask[q] == 0.0 {
-                    continue;
-                }
-                let row = mask[q] as usize - 1;
-                let v = &out[row * n..(row + 1) * n];
-                let c: f64 = x.iter().zip(v).map(|(p, q)| p * q).sum();
+            // Against the earlier vectors of the cluster (rows first..row, normalised).
+            for v in rows[first * n..row * n].chunks_exact(n) {
+                let dotv: f64 = x.iter().zip(v).map(|(p, q)| p * q).sum();
                 for (xi, &vi) in x.iter_mut().zip(v) {
-                    *xi -= c * vi;
+                    *xi -= dotv * vi;
                 }
             }
             let nrm = x.iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
-            if nrm >= dtpcrt {
+            if nrm >= c.dtpcrt {
                 grown += 1;
                 if grown > 1 {
                     break;
@@ -251,7 +314,7 @@ pub fn band_eig_vectors(
         let norm2 = libm::sqrt(x.iter().map(|v| v * v).sum::<f64>());
         if !(norm2 > 0.0 && norm2.is_finite()) {
             return Err(Error::NoConvergence {
-                wanted: nw,
+                wanted: mask.iter().filter(|&&m| m != 0.0).count(),
                 converged: 0,
                 iterations: j,
             });
@@ -268,10 +331,10 @@ pub fn band_eig_vectors(
         } else {
             1.0 / norm2
         };
-        let row = mask[j] as usize - 1;
-        for (o, &xi) in out[row * n..(row + 1) * n].iter_mut().zip(x.iter()) {
+        for (o, &xi) in rows[row * n..(row + 1) * n].iter_mut().zip(x.iter()) {
             *o = xi * s;
         }
+        row += 1;
     }
     Ok(())
 }
@@ -488,6 +551,14 @@ mod tests {
         let mut out = alloc::vec![f64::NAN; want.len() * n];
         let mut w = alloc::vec![0.0; band_eig_req(n, b)];
         band_eig(a, n, b, &mut d, &wf, &mut out, &mut w).unwrap();
+        // Split in two halves (on two threads with the `parallel` feature): the same bits.
+        let mut out2 = alloc::vec![f64::NAN; want.len() * n];
+        band_eig_values(a, n, b, &mut d, &mut w).unwrap();
+        band_eig_vectors(n, b, &d, &wf, &mut out2, &mut w, 2).unwrap();
+        assert!(out
+            .iter()
+            .zip(&out2)
+            .all(|(x, y)| x.to_bits() == y.to_bits()));
         let amax = a.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
         for i in 0..n {
             assert!(

@@ -558,7 +558,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
         // The wanted Ritz vectors' coefficients: with `band_eig`, the first k of them
         // (as the rows of `t`, the layout `select_columns` makes).
         if banded {
-            band_eig_vectors(m, b, d, &order[..k], t, bw)?;
+            band_eig_vectors(m, b, d, &order[..k], t, bw, params.threads)?;
         }
         let coef = |q: usize, row: usize, s: &[f64], t: &[f64]| {
             if banded {
@@ -634,7 +634,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
         // V[:, 0..l] ← V[:, 0..m] · S_sel (row chunks, in place); T is rebuilt below, so
         // its space holds S_selᵀ meanwhile.
         if banded {
-            band_eig_vectors(m, b, d, &order[..l], t, bw)?;
+            band_eig_vectors(m, b, d, &order[..l], t, bw, params.threads)?;
         } else {
             select_columns(s, m, l, order, t);
         }
