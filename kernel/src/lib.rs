@@ -44,6 +44,7 @@ pub mod nn;
 mod par;
 pub mod precompute;
 pub mod scalar;
+mod small_sort;
 pub mod sparse;
 pub mod train;
 

@@ -67,13 +67,12 @@ pub fn band_eig_values(
     d: &mut [f64],
     work: &mut [f64],
 ) -> Result<()> {
-    if a.len() < n * n || d.len() < n || work.len() < band_eig_req(n, b) {
-        return Err(Error::ShapeMismatch {
-            what: "band_eig buffers",
-            expected: band_eig_req(n, b),
-            got: work.len(),
-        });
-    }
+    buffers_fit(
+        a.len() >= n * n && d.len() >= n && work.len() >= band_eig_req(n, b),
+        n,
+        b,
+        work.len(),
+    )?;
     if n == 0 {
         return Ok(());
     }
@@ -82,19 +81,14 @@ pub fn band_eig_values(
             what: "matrix given to band_eig",
         });
     }
-    if b > MAX_BAND {
-        return Err(Error::InvalidParameter {
-            what: "band_eig: half-bandwidth above MAX_BAND",
-        });
-    }
-    let b = b.clamp(1, n);
+    let b = half_bandwidth(n, b)?;
     // The layout shared with `band_eig_vectors`: t (n²) | off (n) | mask (n) | exponent.
     let (t, rest) = work.split_at_mut(n * n);
     let (off, rest) = rest.split_at_mut(n);
     let (_, rest) = rest.split_at_mut(n);
     // The band part, scaled by a power of two bringing the largest entry into [0.5, 1)
     // (exact; as `sym_eig`, against under- and overflow of the squares); the exponent is
-    // kept in the last slot (NaN for the zero matrix).
+    // kept in the slot after `mask` (NaN for the zero matrix).
     let amax = a[..n * n].iter().fold(0.0f64, |m, v| m.max(libm::fabs(*v)));
     let last = 0;
     if amax == 0.0 {
@@ -141,22 +135,16 @@ pub fn band_eig_vectors(
     threads: usize,
 ) -> Result<()> {
     let nw = want.len();
-    if d.len() < n || out.len() < nw * n || work.len() < band_eig_req(n, b) || nw > n {
-        return Err(Error::ShapeMismatch {
-            what: "band_eig buffers",
-            expected: band_eig_req(n, b),
-            got: work.len(),
-        });
-    }
+    buffers_fit(
+        d.len() >= n && out.len() >= nw * n && work.len() >= band_eig_req(n, b) && nw <= n,
+        n,
+        b,
+        work.len(),
+    )?;
     if n == 0 {
         return Ok(());
     }
-    if b > MAX_BAND {
-        return Err(Error::InvalidParameter {
-            what: "band_eig: half-bandwidth above MAX_BAND",
-        });
-    }
-    let b = b.clamp(1, n);
+    let b = half_bandwidth(n, b)?;
     let (t, rest) = work.split_at_mut(n * n);
     let (_, rest) = rest.split_at_mut(n);
     let (mask, rest) = rest.split_at_mut(n);
@@ -339,6 +327,28 @@ fn inverse_iterations(
     Ok(())
 }
 
+/// `Ok` when `fit`, else the buffer-size error (reporting the workspace wanted and given).
+fn buffers_fit(fit: bool, n: usize, b: usize, got: usize) -> Result<()> {
+    if fit {
+        return Ok(());
+    }
+    Err(Error::ShapeMismatch {
+        what: "band_eig buffers",
+        expected: band_eig_req(n, b),
+        got,
+    })
+}
+
+/// The half-bandwidth `b` checked against [`MAX_BAND`] and clamped to `1..=n`.
+fn half_bandwidth(n: usize, b: usize) -> Result<usize> {
+    if b > MAX_BAND {
+        return Err(Error::InvalidParameter {
+            what: "band_eig: half-bandwidth above MAX_BAND",
+        });
+    }
+    Ok(b.clamp(1, n))
+}
+
 /// Reduces the symmetric band matrix `t` (row-major `n × n`, both triangles, zero outside
 /// the half-bandwidth `b`) to tridiagonal form in place by Givens rotations `t ← G t Gᵀ`:
 /// for `k = b, …, 2`, each entry `(j + k, j)` is zeroed by a rotation of rows and columns
@@ -402,6 +412,24 @@ fn rotate_sym(t: &mut [f64], n: usize, q: usize, c: f64, s: f64, k: usize) {
     t[(q + 1) * n + q] = bb;
 }
 
+/// Calls `f::<B, {2B + 1}>(args)` for the half-bandwidth `b` (1 to [`MAX_BAND`], checked
+/// by the public functions).
+macro_rules! with_band {
+    ($b:expr, $f:ident($($a:expr),*)) => {
+        match $b {
+            1 => $f::<1, 3>($($a),*),
+            2 => $f::<2, 5>($($a),*),
+            3 => $f::<3, 7>($($a),*),
+            4 => $f::<4, 9>($($a),*),
+            5 => $f::<5, 11>($($a),*),
+            6 => $f::<6, 13>($($a),*),
+            7 => $f::<7, 15>($($a),*),
+            8 => $f::<8, 17>($($a),*),
+            _ => unreachable!("band_eig checks b ≤ MAX_BAND"),
+        }
+    };
+}
+
 /// Widest band [`band_eig`] factors with its fixed-size window (wider bands take the
 /// caller's dense path).
 pub const MAX_BAND: usize = 8;
@@ -414,15 +442,7 @@ pub const MAX_BAND: usize = 8;
 /// with `j`, in `piv[2j + 1]` the pivot's reciprocal. Pivots smaller than `tiny` become
 /// `±tiny`.
 fn band_lu(t: &[f64], n: usize, b: usize, lam: f64, tiny: f64, lu: &mut [f64], piv: &mut [f64]) {
-    macro_rules! go {
-        ($($k:literal),*) => {
-            match b {
-                $($k => band_lu_fixed::<$k, { 2 * $k + 1 }>(t, n, lam, tiny, lu, piv),)*
-                _ => unreachable!("band_eig checks b ≤ MAX_BAND"),
-            }
-        };
-    }
-    go!(1, 2, 3, 4, 5, 6, 7, 8)
+    with_band!(b, band_lu_fixed(t, n, lam, tiny, lu, piv))
 }
 
 /// [`band_lu`] for a half-bandwidth `B` known at compile time (`W = 2B + 1`).
@@ -490,15 +510,7 @@ fn band_lu_fixed<const B: usize, const W: usize>(
 
 /// Solves `(t − λI) x = rhs` in place with the factors of [`band_lu`].
 fn band_solve(lu: &[f64], n: usize, b: usize, piv: &[f64], x: &mut [f64]) {
-    macro_rules! go {
-        ($($k:literal),*) => {
-            match b {
-                $($k => band_solve_fixed::<$k, { 2 * $k + 1 }>(lu, n, piv, x),)*
-                _ => unreachable!("band_eig checks b ≤ MAX_BAND"),
-            }
-        };
-    }
-    go!(1, 2, 3, 4, 5, 6, 7, 8)
+    with_band!(b, band_solve_fixed(lu, n, piv, x))
 }
 
 /// [`band_solve`] for a half-bandwidth `B` known at compile time (`W = 2B + 1`).

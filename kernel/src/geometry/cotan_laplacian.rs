@@ -51,7 +51,7 @@ pub fn cotan_laplacian(mesh: &TriMesh, denom_eps: f64) -> Csr<f64> {
 
 /// The pattern of [`cotan_laplacian`] (and of every operator on the same graph): each
 /// row's columns, ascending — the vertex itself and the vertices sharing a face edge with
-/// it (`indptr`, `indices`), by a counting pass and a per-row insertion sort.
+/// it (`indptr`, `indices`), by a counting pass and a per-row sort.
 pub fn graph_pattern(mesh: &TriMesh) -> (Vec<usize>, Vec<usize>) {
     let n = mesh.n_vertices();
     let faces = mesh.faces();
@@ -82,15 +82,7 @@ pub fn graph_pattern(mesh: &TriMesh) -> (Vec<usize>, Vec<usize>) {
     indptr.push(0);
     for r in 0..n {
         let row = &mut cols[start[r]..start[r + 1]];
-        for k in 1..row.len() {
-            let x = row[k];
-            let mut p = k;
-            while p > 0 && row[p - 1] > x {
-                row[p] = row[p - 1];
-                p -= 1;
-            }
-            row[p] = x;
-        }
+        crate::small_sort::sort_small_by_key(row, |&c| c);
         let mut last = u32::MAX;
         for &c in row.iter() {
             if c != last {

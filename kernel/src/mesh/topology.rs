@@ -90,19 +90,7 @@ pub(crate) fn edge_face_counts(mesh: &TriMesh) -> Vec<(u32, u32, u32)> {
     let mut out: Vec<(u32, u32, u32)> = Vec::with_capacity(start[n] / 2 + 1);
     for a in 0..n {
         let bucket = &mut other[start[a]..start[a + 1]];
-        if bucket.len() > 32 {
-            bucket.sort_unstable();
-        } else {
-            for k in 1..bucket.len() {
-                let x = bucket[k];
-                let mut p = k;
-                while p > 0 && bucket[p - 1] > x {
-                    bucket[p] = bucket[p - 1];
-                    p -= 1;
-                }
-                bucket[p] = x;
-            }
-        }
+        crate::small_sort::sort_small_by_key(bucket, |&b| b);
         for &b in bucket.iter() {
             match out.last_mut() {
                 Some(last) if last.0 == a as u32 && last.1 == b => last.2 += 1,

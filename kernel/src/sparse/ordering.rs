@@ -227,7 +227,7 @@ fn pseudo_peripheral(
     order: &mut Vec<usize>,
 ) -> (usize, usize) {
     let (mut root, mut depth) = (start, start_depth);
-    for _ in 1..4 {
+    for sweep in 1..=4 {
         // Farthest vertex of smallest degree.
         let last = level[*order.last().unwrap_or(&root)];
         let cand = order
@@ -240,25 +240,14 @@ fn pseudo_peripheral(
             level[v] = u32::MAX;
         }
         let d = bfs(g, mark, tag, cand, level, order);
-        if d <= depth {
-            // Not deeper: keep the sweep from `cand` (its order is what the caller uses).
+        // Not deeper (or the last sweep): keep the sweep from `cand` (its order is what
+        // the caller uses).
+        if d <= depth || sweep == 4 {
             return (cand, d);
         }
         (root, depth) = (cand, d);
     }
-    // Four sweeps, each deeper: the last one's farthest vertex, and its sweep.
-    let last = level[*order.last().unwrap_or(&root)];
-    let cand = order
-        .iter()
-        .copied()
-        .filter(|&v| level[v] == last)
-        .min_by_key(|&v| g.nbrs(v).len())
-        .unwrap_or(root);
-    for &v in order.iter() {
-        level[v] = u32::MAX;
-    }
-    let d = bfs(g, mark, tag, cand, level, order);
-    (cand, d)
+    (root, depth)
 }
 
 /// Cuthill–McKee order (neighbours by increasing degree) from `root` into `order`.

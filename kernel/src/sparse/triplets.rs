@@ -65,7 +65,7 @@ impl<T: Scalar> Triplets<T> {
         out_ptr.push(0);
         for i in 0..n {
             let row = &mut buf[indptr[i]..indptr[i + 1]];
-            sort_row(row);
+            crate::small_sort::sort_small_by_key(row, |e| e.0);
             let mut k = 0;
             while k < row.len() {
                 let j = row[k].0;
@@ -81,24 +81,5 @@ impl<T: Scalar> Triplets<T> {
             out_ptr.push(indices.len());
         }
         Csr::from_parts_unchecked(self.nrows, self.ncols, out_ptr, indices, data)
-    }
-}
-
-/// Stable sort of one row's `(column, value)` entries by column: insertion sort for the
-/// short rows of mesh operators (a dozen entries; the library sort's setup costs more than
-/// the sorting), the library's stable sort otherwise.
-fn sort_row<T: Copy>(row: &mut [(usize, T)]) {
-    if row.len() > 32 {
-        row.sort_by_key(|e| e.0);
-        return;
-    }
-    for k in 1..row.len() {
-        let x = row[k];
-        let mut p = k;
-        while p > 0 && row[p - 1].0 > x.0 {
-            row[p] = row[p - 1];
-            p -= 1;
-        }
-        row[p] = x;
     }
 }

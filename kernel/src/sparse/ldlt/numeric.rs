@@ -312,9 +312,9 @@ fn update<T: Scalar, const MR: usize, const NR: usize>(
             };
             while it + rows <= m {
                 if T::COMPLEX {
-                    tile_complex::<T::Real, MR, NR>(l, out, pk, m, nb, it, nr);
+                    tile::<T::Real, MR, NR>(l, out, pk, 2 * m, nb, 2 * it, nr, true);
                 } else {
-                    tile_real::<T::Real, MR, NR>(l, out, pk, m, nb, it, nr);
+                    tile::<T::Real, MR, NR>(l, out, pk, m, nb, it, nr, false);
                 }
                 it += rows;
             }
@@ -332,68 +332,51 @@ fn update<T: Scalar, const MR: usize, const NR: usize>(
     }
 }
 
-/// One real tile: `out[:, c][it..it+MR] −= Σ_j l[:, j][it..it+MR] · pk[j·NR + c]` (`l`: the
-/// block's columns, `out`: the tile's columns, both with leading dimension `m`).
-#[inline(always)]
-fn tile_real<R: Real, const MR: usize, const NR: usize>(
-    l: &[R],
-    out: &mut [R],
-    pk: &[R],
-    m: usize,
-    nb: usize,
-    it: usize,
-    nr: usize,
-) {
-    let mut acc = [[R::ZERO; MR]; NR];
-    for j in 0..nb {
-        let a: &[R; MR] = l[j * m + it..j * m + it + MR].try_into().unwrap();
-        let b: &[R; NR] = pk[j * NR..(j + 1) * NR].try_into().unwrap();
-        for c in 0..NR {
-            for r in 0..MR {
-                acc[c][r] += a[r] * b[c];
-            }
-        }
-    }
-    for c in 0..nr {
-        let col = &mut out[c * m + it..c * m + it + MR];
-        for r in 0..MR {
-            col[r] -= acc[c][r];
-        }
-    }
-}
-
-/// One complex tile on the interleaved parts (`MR` reals = `MR/2` rows), with `pk` holding
-/// `[bᵣ, bᵣ, −bᵢ, bᵢ]` per `(j, c)`: `a·b = a·bᵣ + swap(a)·(−bᵢ, bᵢ)` lane by lane (`swap`
+/// One register tile of the update on the real parts: `MR` consecutive reals (`MR` rows,
+/// or `MR/2` complex rows interleaved) of `NR` columns, `out[c][i0..i0+MR] −= Σ_j
+/// l[j][i0..i0+MR] · b_jc` (`l`: the block's columns, `out`: the tile's columns, both with
+/// leading dimension `ld` reals). Real: `pk[j·NR + c] = b_jc`. Complex: `pk` holds
+/// `[bᵣ, bᵣ, −bᵢ, bᵢ]` per `(j, c)` and `a·b = a·bᵣ + swap(a)·(−bᵢ, bᵢ)` lane by lane (`swap`
 /// exchanges each pair's real and imaginary part), so the loop is plain real arithmetic.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn tile_complex<R: Real, const MR: usize, const NR: usize>(
+fn tile<R: Real, const MR: usize, const NR: usize>(
     l: &[R],
     out: &mut [R],
     pk: &[R],
-    m: usize,
+    ld: usize,
     nb: usize,
-    it: usize,
+    i0: usize,
     nr: usize,
+    complex: bool,
 ) {
     let mut acc = [[R::ZERO; MR]; NR];
-    let (m2, i2) = (2 * m, 2 * it);
     for j in 0..nb {
-        let a: &[R; MR] = l[j * m2 + i2..j * m2 + i2 + MR].try_into().unwrap();
-        let mut sw = [R::ZERO; MR];
-        for t in 0..MR {
-            sw[t] = a[t ^ 1];
-        }
-        for c in 0..NR {
-            let q: &[R; 4] = pk[4 * (j * NR + c)..4 * (j * NR + c) + 4]
-                .try_into()
-                .unwrap();
+        let a: &[R; MR] = l[j * ld + i0..j * ld + i0 + MR].try_into().unwrap();
+        if complex {
+            let mut sw = [R::ZERO; MR];
             for t in 0..MR {
-                acc[c][t] += a[t] * q[t % 2] + sw[t] * q[2 + t % 2];
+                sw[t] = a[t ^ 1];
+            }
+            for c in 0..NR {
+                let q: &[R; 4] = pk[4 * (j * NR + c)..4 * (j * NR + c) + 4]
+                    .try_into()
+                    .unwrap();
+                for t in 0..MR {
+                    acc[c][t] += a[t] * q[t % 2] + sw[t] * q[2 + t % 2];
+                }
+            }
+        } else {
+            let b: &[R; NR] = pk[j * NR..(j + 1) * NR].try_into().unwrap();
+            for c in 0..NR {
+                for t in 0..MR {
+                    acc[c][t] += a[t] * b[c];
+                }
             }
         }
     }
     for c in 0..nr {
-        let col = &mut out[c * m2 + i2..c * m2 + i2 + MR];
+        let col = &mut out[c * ld + i0..c * ld + i0 + MR];
         for t in 0..MR {
             col[t] -= acc[c][t];
         }
