@@ -67,8 +67,10 @@ pub struct LanczosParams {
     pub max_deflate: usize,
     /// Which eigenvalues of `OP` are wanted.
     pub which: Which,
-    /// Threads the final Ritz-vector product may use (with the `parallel` feature, 2
-    /// splits it by columns onto a scoped second thread; the same results as on one).
+    /// Threads the Ritz coefficients of a banded projected matrix and the final
+    /// Ritz-vector product may use (with the `parallel` feature, 2 splits each onto a
+    /// scoped second thread; the same results as on one; 1 never spawns, so the iteration
+    /// allocates nothing).
     pub threads: usize,
 }
 
