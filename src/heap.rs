@@ -9,11 +9,19 @@
 //! in page faults otherwise (`perf record`), and runs ~4 % faster with these settings
 //! (median of 15 interleaved runs; see BENCHMARKS.md). Larger blocks still use `mmap`.
 //!
-//! Blocks of 4 MiB and more are also marked for transparent huge pages
+//! Blocks of 2 MiB and more are also marked for transparent huge pages
 //! (`madvise(MADV_HUGEPAGE)` on their 2 MiB-aligned interior, what glibc's
 //! `glibc.malloc.hugetlb=1` tunable does; the kernel's default THP mode, `madvise`, only
 //! backs such ranges with huge pages): a 10 MiB Lanczos basis is then faulted in five 2 MiB
 //! pages instead of 2 560 small ones, and its reads miss the TLB far less.
+//!
+//! The heap itself is marked too, as that tunable does: all threads share glibc's main
+//! arena (one heap grown with `sbrk`), the heap grows in steps of 64 MiB (`M_TOP_PAD`),
+//! the first step is made at start-up, and every growth is marked as the allocator sees
+//! it. The many blocks under 2 MiB (vectors of a mesh's size, factors, fronts) then come
+//! from huge pages as well: on the 5k-vertex FAUST_r shape `duofm spectrum` takes about
+//! 1 000 page faults instead of about 10 000 and runs ~12 % faster (session 11,
+//! BENCHMARKS.md).
 
 /// The system allocator, with large blocks marked for transparent huge pages (Linux; see
 /// the module docs). Installed as the CLI's global allocator.
@@ -22,18 +30,27 @@ pub struct HugePageAlloc;
 /// Blocks at least this large are marked.
 const HUGE_MIN: usize = 2 << 20;
 
+/// Heap growth step (glibc's top pad).
+const HEAP_PAD: usize = 64 << 20;
+
 #[cfg(target_os = "linux")]
 fn advise(p: *mut u8, size: usize) {
+    if p.is_null() || size < HUGE_MIN {
+        return;
+    }
+    advise_range(p as usize, p as usize + size);
+}
+
+/// Marks the 2 MiB-aligned interior of `[lo, hi)` for transparent huge pages.
+#[cfg(target_os = "linux")]
+fn advise_range(lo: usize, hi: usize) {
     const HUGE: usize = 2 << 20;
     const MADV_HUGEPAGE: i32 = 14;
     extern "C" {
         fn madvise(addr: *mut core::ffi::c_void, len: usize, advice: i32) -> i32;
     }
-    if p.is_null() || size < HUGE_MIN {
-        return;
-    }
-    let start = (p as usize).div_ceil(HUGE) * HUGE;
-    let end = (p as usize + size) / HUGE * HUGE;
+    let start = lo.div_ceil(HUGE) * HUGE;
+    let end = hi / HUGE * HUGE;
     if end > start {
         // SAFETY: the range lies inside the block just allocated (page-aligned, mapped);
         // MADV_HUGEPAGE only changes how future faults in it are served, never contents.
@@ -47,16 +64,45 @@ fn advise(p: *mut u8, size: usize) {
 #[cfg(not(target_os = "linux"))]
 fn advise(_: *mut u8, _: usize) {}
 
+/// The program break when last looked at (0 until [`tune`] has run).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+static BRK: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Marks the heap's growth since the last look (glibc grows it with `sbrk`).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn advise_growth() {
+    use std::sync::atomic::Ordering::Relaxed;
+    extern "C" {
+        fn sbrk(increment: isize) -> *mut core::ffi::c_void;
+    }
+    let last = BRK.load(Relaxed);
+    if last == 0 {
+        return;
+    }
+    // SAFETY: sbrk(0) only reads the current break.
+    let cur = unsafe { sbrk(0) } as usize;
+    if cur > last && cur != usize::MAX && BRK.compare_exchange(last, cur, Relaxed, Relaxed).is_ok()
+    {
+        advise_range(last, cur);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn advise_growth() {}
+
 // SAFETY: every call forwards to `System` with the same arguments; `advise` only gives the
-// kernel a hint about memory the caller now owns.
+// kernel a hint about memory the caller now owns (or that the heap holds, not yet handed
+// out).
 unsafe impl std::alloc::GlobalAlloc for HugePageAlloc {
     unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
         let p = unsafe { std::alloc::System.alloc(layout) };
+        advise_growth();
         advise(p, layout.size());
         p
     }
     unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
         let p = unsafe { std::alloc::System.alloc_zeroed(layout) };
+        advise_growth();
         advise(p, layout.size());
         p
     }
@@ -65,6 +111,7 @@ unsafe impl std::alloc::GlobalAlloc for HugePageAlloc {
     }
     unsafe fn realloc(&self, p: *mut u8, layout: std::alloc::Layout, new: usize) -> *mut u8 {
         let q = unsafe { std::alloc::System.realloc(p, layout, new) };
+        advise_growth();
         if new > layout.size() {
             advise(q, new);
         }
@@ -78,15 +125,34 @@ pub fn tune() {
     {
         // glibc's <malloc.h>.
         const M_TRIM_THRESHOLD: i32 = -1;
+        const M_TOP_PAD: i32 = -2;
         const M_MMAP_THRESHOLD: i32 = -3;
+        const M_ARENA_MAX: i32 = -8;
         extern "C" {
             fn mallopt(param: i32, value: i32) -> i32;
+            fn malloc(size: usize) -> *mut core::ffi::c_void;
+            fn free(p: *mut core::ffi::c_void);
+            fn sbrk(increment: isize) -> *mut core::ffi::c_void;
         }
         // SAFETY: mallopt only changes allocator parameters; it is called once, first
-        // thing in `main`, before any other thread exists.
+        // thing in `main`, before any other thread exists. sbrk(0) only reads the break;
+        // the block malloc'd and freed at once makes the heap grow by it and the top pad
+        // (kept: no trimming), which `advise_range` then marks (heap memory, untouched).
         unsafe {
             mallopt(M_MMAP_THRESHOLD, 32 << 20);
             mallopt(M_TRIM_THRESHOLD, i32::MAX);
+            mallopt(M_ARENA_MAX, 1);
+            mallopt(M_TOP_PAD, HEAP_PAD as i32);
+            let before = sbrk(0) as usize;
+            let p = malloc(16 << 20);
+            let after = sbrk(0) as usize;
+            free(p);
+            if after > before && before != usize::MAX {
+                advise_range(before, after);
+            }
+            if after != usize::MAX {
+                BRK.store(after, std::sync::atomic::Ordering::Relaxed);
+            }
         }
     }
 }

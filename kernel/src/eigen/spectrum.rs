@@ -47,6 +47,7 @@ use super::LinOp;
 use crate::error::{Error, Result};
 use crate::scalar::Scalar;
 use crate::sparse::{Csr, LdltSymbolic};
+use alloc::borrow::Cow;
 use alloc::vec::Vec;
 
 /// Settings of [`generalized_smallest`].
@@ -933,8 +934,9 @@ pub fn generalized_smallest_with<T: Scalar<Real = f64>>(
         let rows: Vec<usize> = (0..n).filter(|&i| comp[i] == c).collect();
         let nc = rows.len();
         let kc = k.min(nc);
-        let (sub, subm) = if ncomp == 1 {
-            (a.clone(), mass.to_vec())
+        // One component (the usual case) is solved in place; others are copied out.
+        let (sub, subm): (Cow<Csr<T>>, Cow<[f64]>) = if ncomp == 1 {
+            (Cow::Borrowed(a), Cow::Borrowed(mass))
         } else {
             let mut local = alloc::vec![usize::MAX; n];
             for (li, &gi) in rows.iter().enumerate() {
@@ -956,8 +958,8 @@ pub fn generalized_smallest_with<T: Scalar<Real = f64>>(
                 indptr.push(indices.len());
             }
             (
-                Csr::from_parts(nc, nc, indptr, indices, data)?,
-                rows.iter().map(|&i| mass[i]).collect(),
+                Cow::Owned(Csr::from_parts(nc, nc, indptr, indices, data)?),
+                Cow::Owned(rows.iter().map(|&i| mass[i]).collect()),
             )
         };
         let reuse = if ncomp == 1 { analysis } else { None };

@@ -15,14 +15,28 @@ use crate::error::{Error, Result};
 use crate::scalar::Scalar;
 use crate::sparse::ordering::nested_dissection;
 use crate::sparse::Csr;
+use alloc::sync::Arc;
 use alloc::vec::Vec;
 
 /// No parent in the elimination tree.
 pub(crate) const NONE: usize = usize::MAX;
 
-/// The pattern-only part of an LDLᴴ factorisation.
+/// The pattern-only part of an LDLᴴ factorisation. It is shared, not copied, by its
+/// clones (every factorisation with the same pattern holds one: the shift-invert solver
+/// makes several per problem).
 #[derive(Clone, Debug, PartialEq)]
-pub struct LdltSymbolic {
+pub struct LdltSymbolic(Arc<Symbolic>);
+
+impl core::ops::Deref for LdltSymbolic {
+    type Target = Symbolic;
+    fn deref(&self) -> &Symbolic {
+        &self.0
+    }
+}
+
+/// The arrays of an [`LdltSymbolic`].
+#[derive(Debug, PartialEq)]
+pub struct Symbolic {
     pub(crate) n: usize,
     /// `perm[new] = old`.
     pub(crate) perm: Vec<usize>,
@@ -126,7 +140,7 @@ impl LdltSymbolic {
         }
         let (sn_start, sn_post, sn_children, max_front, stack_len) = supernodes(&parent, &lnz)?;
         let row_idx = supernodal_pattern(a, &perm, &pinv, &parent, &col_ptr, &sn_start)?;
-        Ok(LdltSymbolic {
+        Ok(LdltSymbolic(Arc::new(Symbolic {
             n,
             perm,
             pinv,
@@ -139,7 +153,7 @@ impl LdltSymbolic {
             max_front,
             stack_len,
             pattern: pattern_fingerprint(a),
-        })
+        })))
     }
 
     /// Matrix dimension.
