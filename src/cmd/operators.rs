@@ -38,26 +38,17 @@ pub fn precompute_npz(
     let t0 = Instant::now();
     let l = load(path, normalize)?;
     let at = |e: duofm_kernel::Error| format!("{}: {e}", path.display());
+    let named = |e: String| format!("{}: {e}", path.display());
     // The Laplacian spectrum (the longest job) needs only L and the mass: it starts on this
-    // thread as soon as they exist, while a second thread computes the other operators,
-    // the connection Laplacian's spectrum and the archive's operator arrays.
+    // thread as soon as they exist, while a second thread computes the other operators and
+    // the connection Laplacian's spectrum; this thread then writes the archive's operator
+    // arrays while that spectrum finishes.
     // One LDLᴴ analysis serves both Laplacians (the connection Laplacian has L's pattern:
     // the edge graph and the diagonal; the solver checks the pattern's fingerprint and
-    // makes its own otherwise). It depends on the pattern alone, so a second thread makes
-    // it from the mesh's edges while this one computes L and the mass.
-    let (lap_mass, analysis) = std::thread::scope(|sc| {
-        let analysis = (k > 0 || kq > 0).then(|| sc.spawn(|| edge_analysis(&l.mesh)));
-        let lm = ShapeOperators::laplacian_and_mass(&l.mesh);
-        (lm, analysis.and_then(|h| h.join().ok()))
-    });
-    let (lap, mass) = lap_mass.map_err(at)?;
-    let analysis = match analysis {
-        Some(Ok(sym)) => Some(sym),
-        _ if k > 0 || kq > 0 => Some(LdltSymbolic::new(&lap).map_err(at)?),
-        _ => None,
-    };
+    // makes its own otherwise). It depends on the pattern alone, so a third thread makes it
+    // from the mesh's edges while this one computes L and the mass; the second thread
+    // starts on the other operators at once and takes the analysis when it needs it.
     let n = l.mesh.n_vertices();
-    let name = path.display();
     // Meshes of this size take about a second or more per spectrum: say what is happening.
     let slow = n > 4_000;
     // The Laplacian's refinement step comes after the connection Laplacian is done, so it
@@ -67,54 +58,84 @@ pub fn precompute_npz(
         ..SpectrumParams::diffusionnet(k.min(n))
     });
     let pq = (kq > 0).then(|| SpectrumParams::connection(kq.min(n)));
-    let other = || -> Result<_, String> {
-        let ops = ShapeOperators::compute_from(&l.mesh, lap.clone(), mass.clone()).map_err(at)?;
-        let t_ops = t0.elapsed().as_secs_f64();
-        let complex = pq.as_ref().map(|p| {
-            solve(
-                "connection Laplacian",
-                &ops.connection_laplacian,
-                &ops.mass_voronoi,
-                p,
-                analysis.as_ref(),
-                slow,
-            )
+    let spectra = n * (k.min(n) * 8 + kq.min(n) * 16) + (k + kq) * 8 + 4096;
+    let want_analysis = k > 0 || kq > 0;
+    let (w, real, t_ops, complex) = std::thread::scope(|sc| -> Result<_, String> {
+        let l = &l;
+        let analysis = want_analysis.then(|| sc.spawn(|| edge_analysis(&l.mesh)));
+        let (lap, mass) = ShapeOperators::laplacian_and_mass(&l.mesh).map_err(at)?;
+        let (to_other, from_main) = std::sync::mpsc::sync_channel::<Option<LdltSymbolic>>(1);
+        let (to_main, from_other) = std::sync::mpsc::sync_channel(1);
+        let (lap2, mass2) = (lap.clone(), mass.clone());
+        let pq = &pq;
+        let other = sc.spawn(move || -> Result<_, String> {
+            let ops = ShapeOperators::compute_from(&l.mesh, lap2, mass2).map_err(at)?;
+            let t_ops = t0.elapsed().as_secs_f64();
+            let ops = std::sync::Arc::new(ops);
+            // The main thread writes the operator arrays (it may stop waiting if this
+            // thread failed: the channel then closes).
+            let _ = to_main.send((std::sync::Arc::clone(&ops), t_ops));
+            let complex = match pq.as_ref() {
+                Some(p) => {
+                    let analysis = from_main.recv().ok().flatten();
+                    Some(
+                        solve(
+                            "connection Laplacian",
+                            &ops.connection_laplacian,
+                            &ops.mass_voronoi,
+                            p,
+                            analysis.as_ref(),
+                            slow,
+                        )
+                        .map_err(named)?,
+                    )
+                }
+                None => None,
+            };
+            Ok(complex)
         });
-        // Room for the spectra too: appending them then never moves the archive.
-        let spectra = n * (k.min(n) * 8 + kq.min(n) * 16) + (k + kq) * 8 + 4096;
-        let mut w = operator_arrays(&l, &ops, spectra)?;
-        // The connection spectrum goes into the archive here, while the Laplacian's may
-        // still be running.
-        let t_complex = match complex {
-            Some(r) => {
-                let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
-                add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
-                Some(t)
-            }
-            None => None,
+        let analysis = match analysis.and_then(|h| h.join().ok()) {
+            Some(Ok(sym)) => Some(sym),
+            _ if want_analysis => Some(LdltSymbolic::new(&lap).map_err(at)?),
+            _ => None,
         };
-        Ok((w, t_ops, t_complex))
-    };
-    let (real, other) = std::thread::scope(|sc| {
-        let other = sc.spawn(other);
+        let _ = to_other.send(analysis.clone());
         let real = pk
             .as_ref()
-            .map(|p| solve("Laplacian", &lap, &mass, p, analysis.as_ref(), slow));
-        let other = other
+            .map(|p| solve("Laplacian", &lap, &mass, p, analysis.as_ref(), slow))
+            .transpose()
+            .map_err(named)?;
+        let Ok((ops, t_ops)) = from_other.recv() else {
+            return Err(match other.join() {
+                Ok(Err(e)) => e,
+                _ => "operators: worker thread panicked".to_string(),
+            });
+        };
+        // Room for the spectra too: appending them then never moves the archive.
+        let w = operator_arrays(l, &ops, spectra)?;
+        drop(ops);
+        let complex = other
             .join()
-            .unwrap_or_else(|_| Err("operators: worker thread panicked".into()));
-        (real, other)
-    });
-    let (w, t_ops, complex) = other?;
+            .unwrap_or_else(|_| Err("operators: worker thread panicked".into()))?;
+        Ok((w, real, t_ops, complex))
+    })?;
+    let mut w = w;
+    // The connection spectrum goes into the archive first (the archive's array order).
+    let t_complex = match complex {
+        Some((e, t)) => {
+            add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
+            Some(t)
+        }
+        None => None,
+    };
     // Both threads are free now: the Laplacian's eigenvectors are checksummed on two.
     let mut w = w.with_threads(2);
     let mut stages: Vec<(&str, f64)> = vec![("read+operators", t_ops)];
-    if let Some(r) = real {
-        let (e, t) = r.map_err(|e| format!("{name}: {e}"))?;
+    if let Some((e, t)) = real {
         add_pairs(&mut w, ["evals", "evecs"], n, e)?;
         stages.push(("spectrum", t));
     }
-    if let Some(t) = complex {
+    if let Some(t) = t_complex {
         stages.push(("connection spectrum", t));
     }
     let bytes = w.finish();
