@@ -45,9 +45,8 @@ pub fn precompute_npz(
     // arrays while that spectrum finishes.
     // One LDLᴴ analysis serves both Laplacians (the connection Laplacian has L's pattern:
     // the edge graph and the diagonal; the solver checks the pattern's fingerprint and
-    // makes its own otherwise). It depends on the pattern alone, so a third thread makes it
-    // from the mesh's edges while this one computes L and the mass; the second thread
-    // starts on the other operators at once and takes the analysis when it needs it.
+    // makes its own otherwise). It depends on the pattern alone, so the second thread
+    // makes it first, from the mesh's edges, while this one computes L and the mass.
     let n = l.mesh.n_vertices();
     // Meshes of this size take about a second or more per spectrum: say what is happening.
     let slow = n > 4_000;
@@ -62,50 +61,52 @@ pub fn precompute_npz(
     let want_analysis = k > 0 || kq > 0;
     let (w, real, t_ops, complex) = std::thread::scope(|sc| -> Result<_, String> {
         let l = &l;
-        let analysis = want_analysis.then(|| sc.spawn(|| edge_analysis(&l.mesh)));
-        let (lap, mass) = ShapeOperators::laplacian_and_mass(&l.mesh).map_err(at)?;
-        let (to_other, from_main) = std::sync::mpsc::sync_channel::<Option<LdltSymbolic>>(1);
+        let (to_other, from_main) = std::sync::mpsc::sync_channel(1);
         let (to_main, from_other) = std::sync::mpsc::sync_channel(1);
-        let (lap2, mass2) = (lap.clone(), mass.clone());
+        let (ops_to_main, ops_from_other) = std::sync::mpsc::sync_channel(1);
         let pq = &pq;
         let other = sc.spawn(move || -> Result<_, String> {
-            let ops = ShapeOperators::compute_from(&l.mesh, lap2, mass2).map_err(at)?;
+            let analysis = want_analysis.then(|| edge_analysis(&l.mesh).ok()).flatten();
+            let _ = to_main.send(analysis.clone());
+            // L and the mass (the channel closes if the main thread failed).
+            let Ok((lap, mass)) = from_main.recv() else {
+                return Ok(None);
+            };
+            let ops = ShapeOperators::compute_from(&l.mesh, lap, mass).map_err(at)?;
             let t_ops = t0.elapsed().as_secs_f64();
             let ops = std::sync::Arc::new(ops);
-            // The main thread writes the operator arrays (it may stop waiting if this
-            // thread failed: the channel then closes).
-            let _ = to_main.send((std::sync::Arc::clone(&ops), t_ops));
+            // The main thread writes the operator arrays (it stops waiting if this thread
+            // failed: the channel then closes).
+            let _ = ops_to_main.send((std::sync::Arc::clone(&ops), t_ops));
             let complex = match pq.as_ref() {
-                Some(p) => {
-                    let analysis = from_main.recv().ok().flatten();
-                    Some(
-                        solve(
-                            "connection Laplacian",
-                            &ops.connection_laplacian,
-                            &ops.mass_voronoi,
-                            p,
-                            analysis.as_ref(),
-                            slow,
-                        )
-                        .map_err(named)?,
+                Some(p) => Some(
+                    solve(
+                        "connection Laplacian",
+                        &ops.connection_laplacian,
+                        &ops.mass_voronoi,
+                        p,
+                        analysis.as_ref(),
+                        slow,
                     )
-                }
+                    .map_err(named)?,
+                ),
                 None => None,
             };
             Ok(complex)
         });
-        let analysis = match analysis.and_then(|h| h.join().ok()) {
-            Some(Ok(sym)) => Some(sym),
-            _ if want_analysis => Some(LdltSymbolic::new(&lap).map_err(at)?),
-            _ => None,
+        let (lap, mass) = ShapeOperators::laplacian_and_mass(&l.mesh).map_err(at)?;
+        let _ = to_other.send((lap.clone(), mass.clone()));
+        let analysis = match from_other.recv().ok().flatten() {
+            Some(sym) => Some(sym),
+            None if want_analysis => Some(LdltSymbolic::new(&lap).map_err(at)?),
+            None => None,
         };
-        let _ = to_other.send(analysis.clone());
         let real = pk
             .as_ref()
             .map(|p| solve("Laplacian", &lap, &mass, p, analysis.as_ref(), slow))
             .transpose()
             .map_err(named)?;
-        let Ok((ops, t_ops)) = from_other.recv() else {
+        let Ok((ops, t_ops)) = ops_from_other.recv() else {
             return Err(match other.join() {
                 Ok(Err(e)) => e,
                 _ => "operators: worker thread panicked".to_string(),
