@@ -101,7 +101,7 @@ impl<T: Scalar> Ldlt<T> {
                 map[f + j] = j;
             }
             for (t, &r) in below.iter().enumerate() {
-                map[r] = ns + t;
+                map[r as usize] = ns + t;
             }
             let fr = &mut front[..m * m];
             for j in 0..m {
@@ -135,7 +135,7 @@ impl<T: Scalar> Ldlt<T> {
                 let mc = rows.len();
                 top -= mc * mc;
                 for (q, &r) in rows.iter().enumerate() {
-                    rel[q] = map[r];
+                    rel[q] = map[r as usize];
                 }
                 extend_add(fr, m, &stack[top..top + mc * mc], &rel[..mc]);
             }

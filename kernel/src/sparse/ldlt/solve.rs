@@ -102,7 +102,7 @@ impl<T: Scalar> Ldlt<T> {
             let (head, tail) = z.split_at_mut((i + 1) * b);
             let zi = &head[i * b..];
             for p in cp[i]..cp[i + 1] {
-                let r = self.sym.row_idx[p];
+                let r = self.sym.row_idx[p] as usize;
                 let l = self.values[p];
                 let zr = &mut tail[(r - i - 1) * b..(r - i) * b];
                 for c in 0..b {
@@ -128,7 +128,7 @@ impl<T: Scalar> Ldlt<T> {
                 let mut acc = [T::ZERO; 4];
                 for p in p0..p1 {
                     let t = if p < body { (p - p0) % 4 } else { 0 };
-                    let r = self.sym.row_idx[p];
+                    let r = self.sym.row_idx[p] as usize;
                     acc[t] += self.values[p].conj() * tail[(r - i - 1) * b + c];
                 }
                 zi[c] -= (acc[0] + acc[1]) + (acc[2] + acc[3]);
@@ -146,7 +146,7 @@ impl<T: Scalar> Ldlt<T> {
         // Every stored row index is below `n` (written by the factorisation for rows
         // `k < n`, and `z` holds `n` rows: checked by the caller), so the hot loops index
         // `z` unchecked.
-        debug_assert!(self.sym.row_idx.iter().all(|&r| r < n));
+        debug_assert!(self.sym.row_idx.iter().all(|&r| (r as usize) < n));
         // Forward: L z = x.
         for i in 0..n {
             let zi = z[i];
@@ -156,7 +156,7 @@ impl<T: Scalar> Ldlt<T> {
             );
             for (&r, &l) in rows.iter().zip(vals) {
                 // SAFETY: r < n = z.len() (see above).
-                let zr = unsafe { z.get_unchecked_mut(r) };
+                let zr = unsafe { z.get_unchecked_mut(r as usize) };
                 for c in 0..B {
                     zr[c] -= l * zi[c];
                 }
@@ -183,7 +183,7 @@ impl<T: Scalar> Ldlt<T> {
                 for t in 0..4 {
                     let l = l2[t].conj();
                     // SAFETY: r < n = z.len() (see above).
-                    let zr = unsafe { *z.get_unchecked(r2[t]) };
+                    let zr = unsafe { *z.get_unchecked(r2[t] as usize) };
                     for c in 0..B {
                         acc[t][c] += l * zr[c];
                     }
@@ -191,7 +191,7 @@ impl<T: Scalar> Ldlt<T> {
             }
             for (&r, &l) in rr.iter().zip(vr) {
                 // SAFETY: as above.
-                let zr = unsafe { *z.get_unchecked(r) };
+                let zr = unsafe { *z.get_unchecked(r as usize) };
                 for c in 0..B {
                     acc[0][c] += l.conj() * zr[c];
                 }

@@ -46,8 +46,9 @@ pub struct Symbolic {
     pub(crate) parent: Vec<usize>,
     /// Column pointers of `L` (`n + 1`).
     pub(crate) col_ptr: Vec<usize>,
-    /// Row indices of `L` by column (strictly below the diagonal, ascending).
-    pub(crate) row_idx: Vec<usize>,
+    /// Row indices of `L` by column (strictly below the diagonal, ascending), 32-bit: the
+    /// solves stream them with the values (12 bytes per entry instead of 16).
+    pub(crate) row_idx: Vec<u32>,
     /// Supernode `s` is the columns `sn_start[s]..sn_start[s + 1]` (`n_supernodes + 1`).
     pub(crate) sn_start: Vec<usize>,
     /// Supernodes in a postorder of the supernodal elimination tree.
@@ -102,6 +103,11 @@ impl LdltSymbolic {
                 what: "LDLT ordering length",
                 expected: n,
                 got: perm.len(),
+            });
+        }
+        if u32::try_from(n).is_err() {
+            return Err(Error::InvalidParameter {
+                what: "LDLT of a matrix with 2³² rows or more (32-bit row indices)",
             });
         }
         let mut pinv = alloc::vec![NONE; n];
@@ -259,7 +265,7 @@ fn supernodal_pattern<T: Scalar>(
     parent: &[usize],
     col_ptr: &[usize],
     start: &[usize],
-) -> Result<Vec<usize>> {
+) -> Result<Vec<u32>> {
     let n = perm.len();
     let mut row_idx = Vec::new();
     row_idx.try_reserve_exact(col_ptr[n])?;
@@ -298,7 +304,7 @@ fn supernodal_pattern<T: Scalar>(
         while c != NONE {
             let cl = start[c + 1];
             for q in col_ptr[cl - 1]..col_ptr[cl] {
-                let i = row_idx[q];
+                let i = row_idx[q] as usize;
                 if i >= l && mark[i] != s {
                     mark[i] = s;
                     rows.push(i);
@@ -316,9 +322,11 @@ fn supernodal_pattern<T: Scalar>(
             }
             let col = &mut row_idx[p0..p1];
             for (t, x) in col[..l - 1 - j].iter_mut().enumerate() {
-                *x = j + 1 + t;
+                *x = (j + 1 + t) as u32;
             }
-            col[l - 1 - j..].copy_from_slice(&rows);
+            for (x, &r) in col[l - 1 - j..].iter_mut().zip(&rows) {
+                *x = r as u32;
+            }
         }
     }
     Ok(row_idx)

@@ -205,7 +205,10 @@ fn reconstruct<T: Rand + Scalar<Real = f64>>(n: usize, density: f64, seed: u64) 
         let below = &s.row_idx[s.col_ptr[l - 1]..s.col_ptr[l]];
         for j in f..l {
             let col = &s.row_idx[s.col_ptr[j]..s.col_ptr[j + 1]];
-            let want: Vec<usize> = (j + 1..l).chain(below.iter().copied()).collect();
+            let want: Vec<u32> = (j + 1..l)
+                .map(|r| r as u32)
+                .chain(below.iter().copied())
+                .collect();
             assert_eq!(col, &want[..], "column {j} of supernode {f}..{l}");
         }
     }
@@ -215,7 +218,7 @@ fn reconstruct<T: Rand + Scalar<Real = f64>>(n: usize, density: f64, seed: u64) 
     for j in 0..n {
         ld[j * n + j] = T::ONE;
         for p in sym.col_ptr[j]..sym.col_ptr[j + 1] {
-            ld[sym.row_idx[p] * n + j] = fct.values[p];
+            ld[sym.row_idx[p] as usize * n + j] = fct.values[p];
         }
     }
     let mut worst = 0.0f64;
