@@ -20,7 +20,7 @@
 //! the first step is made at start-up, and every growth is marked as the allocator sees
 //! it. The many blocks under 2 MiB (vectors of a mesh's size, factors, fronts) then come
 //! from huge pages as well: on the 5k-vertex FAUST_r shape `duofm spectrum` takes about
-//! 1 000 page faults instead of about 10 000 and runs ~12 % faster (session 11,
+//! 700 page faults instead of about 10 000 and runs 6–12 % faster (session 11,
 //! BENCHMARKS.md).
 
 /// The system allocator, with large blocks marked for transparent huge pages (Linux; see
