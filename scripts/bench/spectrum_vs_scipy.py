@@ -16,7 +16,12 @@ Each side runs --repeat times (default 5) on meshes under 50 000 vertices, alter
 ours and SciPy's, and the table gives the median time of each (single runs on this
 machine swing by up to 1.5x); the larger meshes run once.
 
-Usage:  python3 scripts/bench/spectrum_vs_scipy.py [--quick] [--repeat=N] [DATA_DIR]
+With --pairs=N only the 5k shape runs, N alternating pairs (ours, then SciPy on the
+archive just written), and the script prints each pair's ratio and their median, range and
+share at 3x or more (single sets of five swing with SciPy's bimodal timing on shared
+machines; the issue's criterion is read from this median).
+
+Usage:  python3 scripts/bench/spectrum_vs_scipy.py [--quick] [--repeat=N] [--pairs=N] [DATA_DIR]
         (build first: cargo build --release; --quick skips the two subdivided meshes)
 Needs:  numpy scipy
 """
@@ -98,14 +103,48 @@ def run(cmd):
     return out, err, time.time() - t
 
 
+def ours_once(path, npz):
+    """One `duofm spectrum` run: (vertices, (total, operators, real, complex, peak MB))."""
+    _, err, _ = run([DUOFM, "spectrum", path, "--k", "128", "--kq", "20", "--no-normalize", "--out", npz])
+    m = re.search(r"(\d+) vertices.*total ([\d.]+) s: read\+operators ([\d.]+) s, spectrum ([\d.]+) s, connection spectrum ([\d.]+) s, peak memory ([\d.]+) MB", err)
+    return int(m.group(1)), tuple(map(float, m.groups()[1:]))
+
+
+def paired(path, tmp, child, count):
+    """`count` alternating pairs on one mesh; prints the per-pair ratios and their summary."""
+    npz = os.path.join(tmp, "pair.npz")
+    pairs = []
+    for i in range(count):
+        _, o = ours_once(path, npz)
+        out, _, _ = run([sys.executable, child, npz, "eigsh"])
+        t = float(out.split()[0])
+        pairs.append((o[0], t))
+        print(f"pair {i + 1}: ours {o[0]:.3f} s, scipy {t:.3f} s, ratio {t / o[0]:.2f}x", flush=True)
+    ratios = sorted(t / o for o, t in pairs)
+    med = lambda v: float(np.median(v))
+    mo, ms = med([o for o, _ in pairs]), med([t for _, t in pairs])
+    at3 = sum(r >= 3.0 for r in ratios)
+    print()
+    print(f"{count} pairs: ours median {mo:.3f} s ({min(o for o, _ in pairs):.3f}-{max(o for o, _ in pairs):.3f}), "
+          f"scipy median {ms:.3f} s ({min(t for _, t in pairs):.3f}-{max(t for _, t in pairs):.3f}); "
+          f"per-pair ratio median {med(ratios):.2f}x ({ratios[0]:.2f}-{ratios[-1]:.2f}x), "
+          f"ratio of medians {ms / mo:.2f}x, {at3} of {count} pairs at 3x or more")
+
+
 def main():
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    pairs = next((int(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--pairs=")), 0)
     quick = "--quick" in sys.argv
     repeat = next((int(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--repeat=")), 5)
     data = args[0] if args else os.environ.get("DUOFM_DATA", os.path.join(ROOT, "..", "shared", "data"))
     tmp = tempfile.mkdtemp()
     faust = os.path.join(data, "FAUST_r", "shapes_train", "tr_reg_000.off")
     arma = os.path.join(data, "robustness", "libigl_tutorial", "armadillo.obj")
+    child = os.path.join(tmp, "scipy_child.py")
+    open(child, "w").write(SCIPY_CHILD)
+    if pairs > 0:
+        paired(faust, tmp, child, pairs)
+        return
     meshes = [("FAUST_r tr_reg_000", faust)]
     if not quick:
         V, F = subdivide(*read_mesh(faust))
@@ -116,18 +155,14 @@ def main():
         V, F = subdivide(*read_mesh(arma))
         write_off(os.path.join(tmp, "arma_x4.off"), V, F)
         meshes.append(("armadillo subdivided", os.path.join(tmp, "arma_x4.off")))
-    child = os.path.join(tmp, "scipy_child.py")
-    open(child, "w").write(SCIPY_CHILD)
     rows = []
     for label, path in meshes:
         npz = os.path.join(tmp, "out.npz")
         ours, theirs = [], []
         reps = 1
         while len(ours) < reps:
-            _, err, wall = run([DUOFM, "spectrum", path, "--k", "128", "--kq", "20", "--no-normalize", "--out", npz])
-            m = re.search(r"(\d+) vertices.*total ([\d.]+) s: read\+operators ([\d.]+) s, spectrum ([\d.]+) s, connection spectrum ([\d.]+) s, peak memory ([\d.]+) MB", err)
-            n = int(m.group(1))
-            ours.append(tuple(map(float, m.groups()[1:])))
+            n, o = ours_once(path, npz)
+            ours.append(o)
             out, _, _ = run([sys.executable, child, npz, "eigsh"])
             theirs.append(tuple(map(float, out.split())))
             reps = repeat if n < 50_000 else 1
