@@ -10,10 +10,11 @@
 //! field, zero exactly on parallel fields. This is geometry-central's
 //! `vertexConnectionLaplacian` (cotangents without a denominator guard), in our frames.
 
+use super::cotan_laplacian::assemble_on_graph;
 use super::half_cot;
 use super::PolarCoordinates;
 use crate::mesh::TriMesh;
-use crate::sparse::{Csr, Triplets};
+use crate::sparse::Csr;
 use num_complex::Complex64;
 
 /// The transport `r_ij` from `i` to `j` (`None` when `ij` is not an edge).
@@ -25,27 +26,15 @@ pub(crate) fn transport(polar: &PolarCoordinates, i: usize, j: usize) -> Option<
     Some(Complex64::new(libm::cos(a), libm::sin(a)))
 }
 
-/// Builds the connection Laplacian (see the module docs).
+/// Builds the connection Laplacian (see the module docs), on the mesh's edge graph and
+/// diagonal (the cotan Laplacian's pattern).
 pub fn connection_laplacian(mesh: &TriMesh, polar: &PolarCoordinates) -> Csr<Complex64> {
-    let n = mesh.n_vertices();
     let v = mesh.vertices();
-    let mut t = Triplets::with_capacity(n, n, 12 * mesh.n_faces());
-    for f in mesh.faces() {
-        for c in 0..3 {
-            let (i, j, k) = (
-                f[c] as usize,
-                f[(c + 1) % 3] as usize,
-                f[(c + 2) % 3] as usize,
-            );
-            let w = half_cot(v[i], v[j], v[k], 0.0);
-            let w = if w.is_finite() { w } else { 0.0 };
-            let rij = transport(polar, i, j).unwrap_or(Complex64::new(1.0, 0.0));
-            let wc = Complex64::new(w, 0.0);
-            t.push(i, i, wc);
-            t.push(j, j, wc);
-            t.push(i, j, -(rij.conj() * w));
-            t.push(j, i, -(rij * w));
-        }
-    }
-    t.into_csr()
+    assemble_on_graph(mesh, Complex64::new(-0.0, -0.0), |i, j, k| {
+        let w = half_cot(v[i], v[j], v[k], 0.0);
+        let w = if w.is_finite() { w } else { 0.0 };
+        let rij = transport(polar, i, j).unwrap_or(Complex64::new(1.0, 0.0));
+        let wc = Complex64::new(w, 0.0);
+        [wc, wc, -(rij.conj() * w), -(rij * w)]
+    })
 }

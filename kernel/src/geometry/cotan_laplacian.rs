@@ -12,6 +12,7 @@
 
 use super::half_cot;
 use crate::mesh::TriMesh;
+use crate::scalar::Scalar;
 use crate::sparse::Csr;
 use alloc::vec::Vec;
 
@@ -20,30 +21,43 @@ pub const COTAN_DENOM_EPS: f64 = 1e-10;
 
 /// The `#V × #V` cotan Laplacian (see the module docs).
 pub fn cotan_laplacian(mesh: &TriMesh, denom_eps: f64) -> Csr<f64> {
-    let n = mesh.n_vertices();
     let v = mesh.vertices();
-    let faces = mesh.faces();
+    assemble_on_graph(mesh, -0.0, |i, j, k| {
+        let w = half_cot(v[i], v[j], v[k], denom_eps);
+        [w, w, -w, -w]
+    })
+}
+
+/// A matrix on [`graph_pattern`]'s pattern from per-corner terms: for each face corner `i`
+/// with the edge `ij` opposite `k`, `corner(i, j, k)` gives the terms of `(i, i)`, `(j, j)`,
+/// `(i, j)` and `(j, i)`. Each entry starts from `zero` (−0 for real values, so that the
+/// first term is kept exactly) and sums its terms face by face, corner by corner — the
+/// order `Triplets::into_csr` sums them in, so the same bits as assembling the same
+/// entries through `Triplets`.
+pub(crate) fn assemble_on_graph<T: Scalar>(
+    mesh: &TriMesh,
+    zero: T,
+    mut corner: impl FnMut(usize, usize, usize) -> [T; 4],
+) -> Csr<T> {
+    let n = mesh.n_vertices();
     let (indptr, indices) = graph_pattern(mesh);
-    // The values, accumulated in the order `Triplets` would sum them (face by face, each
-    // corner's four entries in turn), from −0 so that the first term is kept exactly: the
-    // same bits as assembling the same entries through `Triplets::into_csr`.
-    let mut data = alloc::vec![-0.0f64; indices.len()];
+    let mut data = alloc::vec![zero; indices.len()];
     let pos = |r: usize, c: usize| -> usize {
         let row = &indices[indptr[r]..indptr[r + 1]];
         indptr[r] + row.iter().position(|&x| x == c).unwrap_or(0)
     };
-    for f in faces {
+    for f in mesh.faces() {
         for c in 0..3 {
             let (i, j, k) = (
                 f[c] as usize,
                 f[(c + 1) % 3] as usize,
                 f[(c + 2) % 3] as usize,
             );
-            let w = half_cot(v[i], v[j], v[k], denom_eps);
-            data[pos(i, i)] += w;
-            data[pos(j, j)] += w;
-            data[pos(i, j)] += -w;
-            data[pos(j, i)] += -w;
+            let [ii, jj, ij, ji] = corner(i, j, k);
+            data[pos(i, i)] += ii;
+            data[pos(j, j)] += jj;
+            data[pos(i, j)] += ij;
+            data[pos(j, i)] += ji;
         }
     }
     Csr::from_parts_unchecked(n, n, indptr, indices, data)

@@ -362,8 +362,9 @@ fn awkward_topologies_give_finite_hermitian_operators() {
     assert!(p.boundary[5]);
 }
 
-/// The direct CSR assembly of the cotan Laplacian gives the same bits, pattern and order
-/// as summing the same per-corner entries through `Triplets` (the definition).
+/// The direct CSR assembly of the cotan and connection Laplacians gives the same bits,
+/// pattern and order as summing the same per-corner entries through `Triplets` (the
+/// definition).
 #[test]
 fn cotan_assembly_matches_triplets() {
     use crate::mesh::shapes::demo_blob;
@@ -405,5 +406,37 @@ fn cotan_assembly_matches_triplets() {
                 .collect::<alloc::vec::Vec<_>>()
         };
         assert_eq!(bits(&got), bits(&want));
+        // The connection Laplacian, as it was assembled before (complex entries).
+        let polar = super::polar_coordinates(&m, None);
+        let mut t = Triplets::new(n, n);
+        for f in m.faces() {
+            for c in 0..3 {
+                let (i, j, k) = (
+                    f[c] as usize,
+                    f[(c + 1) % 3] as usize,
+                    f[(c + 2) % 3] as usize,
+                );
+                let w = super::half_cot(v[i], v[j], v[k], 0.0);
+                let w = if w.is_finite() { w } else { 0.0 };
+                let rij = super::connection_laplacian::transport(&polar, i, j)
+                    .unwrap_or(num_complex::Complex64::new(1.0, 0.0));
+                let wc = num_complex::Complex64::new(w, 0.0);
+                t.push(i, i, wc);
+                t.push(j, j, wc);
+                t.push(i, j, -(rij.conj() * w));
+                t.push(j, i, -(rij * w));
+            }
+        }
+        let want = t.into_csr();
+        let got = super::connection_laplacian(&m, &polar);
+        assert_eq!(got.indptr(), want.indptr());
+        assert_eq!(got.indices(), want.indices());
+        let cbits = |c: &crate::sparse::Csr<num_complex::Complex64>| {
+            c.data()
+                .iter()
+                .map(|x| (x.re.to_bits(), x.im.to_bits()))
+                .collect::<alloc::vec::Vec<_>>()
+        };
+        assert_eq!(cbits(&got), cbits(&want));
     }
 }
