@@ -46,21 +46,28 @@ pub(crate) fn assemble_on_graph<T: Scalar>(
         let row = &indices[indptr[r]..indptr[r + 1]];
         indptr[r] + row.iter().position(|&x| x == c).unwrap_or(0)
     };
-    for f in mesh.faces() {
-        for c in 0..3 {
-            let (i, j, k) = (
+    for (i, j, k) in corners(mesh) {
+        let [ii, jj, ij, ji] = corner(i, j, k);
+        data[pos(i, i)] += ii;
+        data[pos(j, j)] += jj;
+        data[pos(i, j)] += ij;
+        data[pos(j, i)] += ji;
+    }
+    Csr::from_parts_unchecked(n, n, indptr, indices, data)
+}
+
+/// Every face corner as `(i, j, k)`: the corner's vertex `i`, the next one `j` (the edge
+/// `ij`) and the opposite one `k`, face by face, corner by corner.
+pub(crate) fn corners(mesh: &TriMesh) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+    mesh.faces().iter().flat_map(|f| {
+        (0..3).map(move |c| {
+            (
                 f[c] as usize,
                 f[(c + 1) % 3] as usize,
                 f[(c + 2) % 3] as usize,
-            );
-            let [ii, jj, ij, ji] = corner(i, j, k);
-            data[pos(i, i)] += ii;
-            data[pos(j, j)] += jj;
-            data[pos(i, j)] += ij;
-            data[pos(j, i)] += ji;
-        }
-    }
-    Csr::from_parts_unchecked(n, n, indptr, indices, data)
+            )
+        })
+    })
 }
 
 /// The pattern of [`cotan_laplacian`] (and of every operator on the same graph): each

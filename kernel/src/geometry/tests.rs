@@ -362,13 +362,32 @@ fn awkward_topologies_give_finite_hermitian_operators() {
     assert!(p.boundary[5]);
 }
 
+/// A matrix from per-corner terms summed through `Triplets` (the definition that
+/// `assemble_on_graph` must reproduce bit for bit): for each face corner `i` with the edge
+/// `ij` opposite `k`, the terms of `(i, i)`, `(j, j)`, `(i, j)` and `(j, i)`.
+fn by_triplets<T: crate::scalar::Scalar>(
+    m: &crate::mesh::TriMesh,
+    mut corner: impl FnMut(usize, usize, usize) -> [T; 4],
+) -> crate::sparse::Csr<T> {
+    let n = m.n_vertices();
+    let mut t = crate::sparse::Triplets::new(n, n);
+    for (i, j, k) in super::cotan_laplacian::corners(m) {
+        let [ii, jj, ij, ji] = corner(i, j, k);
+        t.push(i, i, ii);
+        t.push(j, j, jj);
+        t.push(i, j, ij);
+        t.push(j, i, ji);
+    }
+    t.into_csr()
+}
+
 /// The direct CSR assembly of the cotan and connection Laplacians gives the same bits,
 /// pattern and order as summing the same per-corner entries through `Triplets` (the
 /// definition).
 #[test]
 fn cotan_assembly_matches_triplets() {
     use crate::mesh::shapes::demo_blob;
-    use crate::sparse::Triplets;
+    use num_complex::Complex64;
     // A closed mesh, one with a boundary, and one with a duplicated face (a non-manifold
     // edge: three faces) and a vertex used by no face.
     let mut extra = grid(5, 4);
@@ -378,24 +397,11 @@ fn cotan_assembly_matches_triplets() {
     verts.push([9.0, 9.0, 9.0]);
     extra = crate::mesh::TriMesh::new(verts, faces).unwrap();
     for m in [icosphere(2), grid(7, 3), demo_blob(1), extra] {
-        let n = m.n_vertices();
         let v = m.vertices();
-        let mut t = Triplets::new(n, n);
-        for f in m.faces() {
-            for c in 0..3 {
-                let (i, j, k) = (
-                    f[c] as usize,
-                    f[(c + 1) % 3] as usize,
-                    f[(c + 2) % 3] as usize,
-                );
-                let w = super::half_cot(v[i], v[j], v[k], COTAN_DENOM_EPS);
-                t.push(i, i, w);
-                t.push(j, j, w);
-                t.push(i, j, -w);
-                t.push(j, i, -w);
-            }
-        }
-        let want = t.into_csr();
+        let want = by_triplets(&m, |i, j, k| {
+            let w = super::half_cot(v[i], v[j], v[k], COTAN_DENOM_EPS);
+            [w, w, -w, -w]
+        });
         let got = cotan_laplacian(&m, COTAN_DENOM_EPS);
         assert_eq!(got.indptr(), want.indptr());
         assert_eq!(got.indices(), want.indices());
@@ -408,30 +414,18 @@ fn cotan_assembly_matches_triplets() {
         assert_eq!(bits(&got), bits(&want));
         // The connection Laplacian, as it was assembled before (complex entries).
         let polar = super::polar_coordinates(&m, None);
-        let mut t = Triplets::new(n, n);
-        for f in m.faces() {
-            for c in 0..3 {
-                let (i, j, k) = (
-                    f[c] as usize,
-                    f[(c + 1) % 3] as usize,
-                    f[(c + 2) % 3] as usize,
-                );
-                let w = super::half_cot(v[i], v[j], v[k], 0.0);
-                let w = if w.is_finite() { w } else { 0.0 };
-                let rij = super::connection_laplacian::transport(&polar, i, j)
-                    .unwrap_or(num_complex::Complex64::new(1.0, 0.0));
-                let wc = num_complex::Complex64::new(w, 0.0);
-                t.push(i, i, wc);
-                t.push(j, j, wc);
-                t.push(i, j, -(rij.conj() * w));
-                t.push(j, i, -(rij * w));
-            }
-        }
-        let want = t.into_csr();
+        let want = by_triplets(&m, |i, j, k| {
+            let w = super::half_cot(v[i], v[j], v[k], 0.0);
+            let w = if w.is_finite() { w } else { 0.0 };
+            let rij = super::connection_laplacian::transport(&polar, i, j)
+                .unwrap_or(Complex64::new(1.0, 0.0));
+            let wc = Complex64::new(w, 0.0);
+            [wc, wc, -(rij.conj() * w), -(rij * w)]
+        });
         let got = super::connection_laplacian(&m, &polar);
         assert_eq!(got.indptr(), want.indptr());
         assert_eq!(got.indices(), want.indices());
-        let cbits = |c: &crate::sparse::Csr<num_complex::Complex64>| {
+        let cbits = |c: &crate::sparse::Csr<Complex64>| {
             c.data()
                 .iter()
                 .map(|x| (x.re.to_bits(), x.im.to_bits()))
