@@ -52,8 +52,9 @@ fn advise_range(lo: usize, hi: usize) {
     let start = lo.div_ceil(HUGE) * HUGE;
     let end = hi / HUGE * HUGE;
     if end > start {
-        // SAFETY: the range lies inside the block just allocated (page-aligned, mapped);
-        // MADV_HUGEPAGE only changes how future faults in it are served, never contents.
+        // SAFETY: the range lies inside a block just allocated or inside the heap's
+        // growth (page-aligned, mapped, owned by this process's allocator); MADV_HUGEPAGE
+        // only changes how future faults in it are served, never contents.
         // A failure (e.g. THP disabled) leaves the default, so the result is ignored.
         unsafe {
             madvise(start as *mut core::ffi::c_void, end - start, MADV_HUGEPAGE);
