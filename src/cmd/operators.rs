@@ -59,8 +59,14 @@ pub fn precompute_npz(
     let pq = (kq > 0).then(|| SpectrumParams::connection(kq.min(n)));
     let spectra = n * (k.min(n) * 8 + kq.min(n) * 16) + (k + kq) * 8 + 4096;
     let want_analysis = k > 0 || kq > 0;
-    let (w, real, t_ops, complex) = std::thread::scope(|sc| -> Result<_, String> {
+    // Whichever thread finishes its spectrum first writes the operator arrays (the real
+    // spectrum is usually the longer one; on the largest meshes the connection spectrum
+    // can be).
+    let claimed = std::sync::atomic::AtomicBool::new(false);
+    let claim = || !claimed.swap(true, std::sync::atomic::Ordering::AcqRel);
+    let (w, real, t_ops, t_complex) = std::thread::scope(|sc| -> Result<_, String> {
         let l = &l;
+        let claim = &claim;
         let (to_other, from_main) = std::sync::mpsc::sync_channel(1);
         let (to_main, from_other) = std::sync::mpsc::sync_channel(1);
         let (ops_to_main, ops_from_other) = std::sync::mpsc::sync_channel(1);
@@ -70,13 +76,13 @@ pub fn precompute_npz(
             let _ = to_main.send(analysis.clone());
             // L and the mass (the channel closes if the main thread failed).
             let Ok((lap, mass)) = from_main.recv() else {
-                return Ok(None);
+                return Ok(Other::Pairs(None));
             };
             let ops = ShapeOperators::compute_from(&l.mesh, lap, mass).map_err(at)?;
             let t_ops = t0.elapsed().as_secs_f64();
             let ops = std::sync::Arc::new(ops);
-            // The main thread writes the operator arrays (it stops waiting if this thread
-            // failed: the channel then closes).
+            // The main thread may write the operator arrays (it stops waiting if this
+            // thread failed: the channel then closes).
             let _ = ops_to_main.send((std::sync::Arc::clone(&ops), t_ops));
             let complex = match pq.as_ref() {
                 Some(p) => Some(
@@ -92,7 +98,18 @@ pub fn precompute_npz(
                 ),
                 None => None,
             };
-            Ok(complex)
+            if !claim() {
+                return Ok(Other::Pairs(complex));
+            }
+            let mut w = operator_arrays(l, &ops, spectra)?;
+            let t_complex = match complex {
+                Some((e, t)) => {
+                    add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
+                    Some(t)
+                }
+                None => None,
+            };
+            Ok(Other::Archive(w, t_complex))
         });
         let (lap, mass) = ShapeOperators::laplacian_and_mass(&l.mesh).map_err(at)?;
         let _ = to_other.send((lap.clone(), mass.clone()));
@@ -113,22 +130,34 @@ pub fn precompute_npz(
             });
         };
         // Room for the spectra too: appending them then never moves the archive.
-        let w = operator_arrays(l, &ops, spectra)?;
+        let mine = if claim() {
+            Some(operator_arrays(l, &ops, spectra)?)
+        } else {
+            None
+        };
         drop(ops);
-        let complex = other
+        let other = other
             .join()
             .unwrap_or_else(|_| Err("operators: worker thread panicked".into()))?;
-        Ok((w, real, t_ops, complex))
+        // The connection spectrum goes into the archive first (the archive's array order).
+        let (w, t_complex) = match (mine, other) {
+            (_, Other::Archive(w, t)) => (w, t),
+            (Some(mut w), Other::Pairs(complex)) => {
+                let t = match complex {
+                    Some((e, t)) => {
+                        add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
+                        Some(t)
+                    }
+                    None => None,
+                };
+                (w, t)
+            }
+            (None, Other::Pairs(_)) => {
+                return Err("operators: no thread wrote the operator arrays".into())
+            }
+        };
+        Ok((w, real, t_ops, t_complex))
     })?;
-    let mut w = w;
-    // The connection spectrum goes into the archive first (the archive's array order).
-    let t_complex = match complex {
-        Some((e, t)) => {
-            add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
-            Some(t)
-        }
-        None => None,
-    };
     // Both threads are free now: the Laplacian's eigenvectors are checksummed on two.
     let mut w = w.with_threads(2);
     let mut stages: Vec<(&str, f64)> = vec![("read+operators", t_ops)];
@@ -155,6 +184,14 @@ pub fn precompute_npz(
         detail.join(", ")
     );
     Ok((bytes, summary))
+}
+
+/// What the second thread of [`precompute_npz`] hands back: the archive with the operator
+/// arrays and the connection spectrum (when it finished first) or the connection pairs
+/// alone.
+enum Other {
+    Archive(NpzWriter, Option<f64>),
+    Pairs(Option<(EigenPairs<duofm_kernel::Complex64>, f64)>),
 }
 
 /// The LDLᴴ analysis of the pattern of a mesh's Laplacian (the edge graph and the

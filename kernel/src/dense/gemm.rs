@@ -192,9 +192,33 @@ pub trait GemmScalar: Real + Send + Sync {
     fn available_kernels() -> alloc::vec::Vec<Kernel<Self>>;
 }
 
-/// Elements of packing workspace [`gemm`] needs (a constant).
+/// Elements of packing workspace [`gemm`] needs for any shape (a constant: the largest
+/// [`gemm_req_for`]).
 pub const fn gemm_req() -> usize {
     MC * KC + KC * NC + MAX_TILE
+}
+
+/// Largest row count of a micro-kernel (`MR`), and largest column count (`NR`).
+const MAX_MR: usize = 12;
+const MAX_NR: usize = 32;
+
+/// Sizes of the packed `A` and `B` blocks for an `m × k` by `k × n` product.
+const fn pack_sizes(m: usize, n: usize, k: usize) -> (usize, usize) {
+    let kc = if k < KC { k } else { KC };
+    let mc = m.div_ceil(MAX_MR) * MAX_MR;
+    let nc = n.div_ceil(MAX_NR) * MAX_NR;
+    (
+        (if mc < MC { mc } else { MC }) * kc,
+        kc * (if nc < NC { nc } else { NC }),
+    )
+}
+
+/// Elements of packing workspace [`gemm`] needs for `C (m × n) ← A (m × k) · B (k × n)`: at
+/// most [`gemm_req`], less for small products (the packed blocks need not be larger than
+/// the operands). Twice as much asks for two threads, as with [`gemm_req`].
+pub const fn gemm_req_for(m: usize, n: usize, k: usize) -> usize {
+    let (a, b) = pack_sizes(m, n, k);
+    a + b + MAX_TILE
 }
 
 /// `C ← α·A·B + β·C` with the fastest kernel for this CPU (`A`: m×k, `B`: k×n, `C`: m×n).
@@ -236,10 +260,11 @@ pub fn gemm_with<T: GemmScalar>(
             got: c.rows * c.cols,
         });
     }
-    if work.len() < gemm_req() {
+    let need = gemm_req_for(m, n, k);
+    if work.len() < need {
         return Err(Error::ShapeMismatch {
             what: "gemm workspace",
-            expected: gemm_req(),
+            expected: need,
             got: work.len(),
         });
     }
@@ -249,9 +274,9 @@ pub fn gemm_with<T: GemmScalar>(
     #[cfg(feature = "parallel")]
     {
         // Two whole workspaces: split the rows of C (and A) between two threads.
-        if work.len() >= 2 * gemm_req() && m >= 8 * kernel.mr && m * n * k >= 1 << 20 {
+        if work.len() >= 2 * need && m >= 8 * kernel.mr && m * n * k >= 1 << 20 {
             let half = (m / 2).div_ceil(kernel.mr) * kernel.mr;
-            let (w0, w1) = work.split_at_mut(gemm_req());
+            let (w0, w1) = work.split_at_mut(work.len() / 2);
             let a0 = MatRef { rows: half, ..a };
             let a1 = MatRef {
                 data: &a.data[half * a.rs..],
@@ -273,10 +298,9 @@ pub fn gemm_with<T: GemmScalar>(
                 ld,
             };
             let (r0, r1) = std::thread::scope(|sc| {
-                let h = sc.spawn(move || {
-                    gemm_with(kernel, alpha, a1, b, beta, c1, &mut w1[..gemm_req()])
-                });
-                let r0 = gemm_with(kernel, alpha, a0, b, beta, c0, &mut w0[..gemm_req()]);
+                let h =
+                    sc.spawn(move || gemm_with(kernel, alpha, a1, b, beta, c1, &mut w1[..need]));
+                let r0 = gemm_with(kernel, alpha, a0, b, beta, c0, &mut w0[..need]);
                 (r0, h.join())
             });
             r0?;
@@ -296,8 +320,9 @@ pub fn gemm_with<T: GemmScalar>(
         return Ok(());
     }
     let (mr, nr) = (kernel.mr, kernel.nr);
-    let (ap, rest) = work.split_at_mut(MC * KC);
-    let (bp, rest) = rest.split_at_mut(KC * NC);
+    let (asize, bsize) = pack_sizes(m, n, k);
+    let (ap, rest) = work.split_at_mut(asize);
+    let (bp, rest) = rest.split_at_mut(bsize);
     let acc = &mut rest[..mr * nr];
     // With a fused kernel, a `B` with unit column stride is read in place (full panels
     // of `nr` columns; only the last, partial panel is packed) when few row panels of `A`
@@ -970,7 +995,6 @@ mod tests {
 
     fn check<T: GemmScalar>(tol: f64) {
         let mut seed = 7u64;
-        let mut work = vec![T::ZERO; gemm_req()];
         // Shapes that cross every block boundary and tile edge; under miri, small ones that
         // still cross tile edges and take both the packed-A path (m not a multiple of the
         // kernel's MR) and the in-place-A path (m = 8 or 12: a multiple of MR = 4, 6, 12).
@@ -986,9 +1010,14 @@ mod tests {
                 // More columns than one packed block (NC), so B is read in two blocks.
                 (13, 20, 1030),
                 (3, 0, 4),
+                // More rows than MC and a depth over KC (the Lanczos rotation's shape).
+                (205, 260, 70),
             ]
         };
         for &(m, k, n) in shapes {
+            // The workspace this shape needs and no more (slices beyond it would panic).
+            let mut work = vec![T::ZERO; gemm_req_for(m, n, k)];
+            assert!(work.len() <= gemm_req());
             for &(ta, tb) in &[(false, false), (true, false), (false, true), (true, true)] {
                 let adata: Vec<T> = (0..m * k).map(|_| T::from_f64(lcg(&mut seed))).collect();
                 let bdata: Vec<T> = (0..k * n).map(|_| T::from_f64(lcg(&mut seed))).collect();
@@ -1056,13 +1085,13 @@ mod tests {
     /// threads; the result is the same as with one.
     #[test]
     fn two_workspaces_give_the_same_result() {
-        let (m, k, n) = (301, 70, 45);
+        let (m, k, n) = (301, 80, 45); // m·n·k ≥ 2²⁰: the split is taken
         let a: Vec<f32> = (0..m * k).map(|i| ((i * 7) % 13) as f32 - 6.0).collect();
         let b: Vec<f32> = (0..k * n).map(|i| ((i * 5) % 11) as f32 - 5.0).collect();
         let mut c1 = vec![0.0f32; m * n];
         let mut c2 = vec![1.0f32; m * n];
-        let mut w1 = vec![0.0f32; gemm_req()];
-        let mut w2 = vec![0.0f32; 2 * gemm_req()];
+        let mut w1 = vec![0.0f32; gemm_req_for(m, n, k)];
+        let mut w2 = vec![0.0f32; 2 * gemm_req_for(m, n, k)];
         let am = MatRef::row_major(&a, m, k).unwrap();
         let bm = MatRef::row_major(&b, k, n).unwrap();
         gemm(

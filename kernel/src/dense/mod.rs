@@ -19,5 +19,5 @@ pub use band_eig::{
     band_eig, band_eig_req, band_eig_values, band_eig_vectors, is_banded, MAX_BAND,
 };
 pub use cholesky::{cholesky, cholesky_solve};
-pub use gemm::{gemm, gemm_req, GemmScalar, MatMut, MatRef};
+pub use gemm::{gemm, gemm_req, gemm_req_for, GemmScalar, MatMut, MatRef};
 pub use sym_eig::{sym_eig, sym_eig_req};

@@ -138,7 +138,20 @@ fn dims<T: Scalar>(n: usize, k: usize, p: &LanczosParams) -> Result<Dims> {
 }
 
 use super::kernels::{combine_gemm, project, subtract, CHUNK};
-use crate::dense::gemm_req;
+use crate::dense::gemm_req_for;
+
+/// GEMM workspace of one thread's share of the Ritz vectors `V S_sel` (at most `k` columns
+/// from a basis of `m`, chunks of [`CHUNK`] rows, complex rows as two reals; see
+/// `combine_gemm`).
+fn ritz_gemm_req<T: Scalar>(m: usize, k: usize) -> usize {
+    gemm_req_for(k, if T::COMPLEX { 2 } else { 1 } * CHUNK, m)
+}
+
+/// GEMM workspace of all threads' Ritz vectors and of a restart's rotation (up to `m`
+/// columns, on one thread).
+fn gemm_ws<T: Scalar>(m: usize, k: usize, threads: usize) -> usize {
+    (ritz_gemm_req::<T>(m, k) * threads.clamp(1, 2)).max(ritz_gemm_req::<T>(m, m))
+}
 
 /// Workspace `(scalars, reals)` needed by [`lanczos_largest`] for dimension `n`, `k`
 /// eigenpairs and an operator needing `op_work(b)` scalars.
@@ -160,7 +173,7 @@ pub fn lanczos_req<T: Scalar>(
         + b * b
         + 2 * b
         + band_eig_req(m, b.min(MAX_BAND))
-        + gemm_req() * p.threads.clamp(1, 2);
+        + gemm_ws::<T>(m, k, p.threads);
     Ok((scalars, reals))
 }
 
@@ -457,7 +470,7 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
     let (order, rr) = split(rr, m);
     let (r, rr) = split(rr, b * b + 2 * b);
     let (bw, rr) = split(rr, band_eig_req(m, b.min(MAX_BAND)));
-    let (gw, _) = split(rr, gemm_req() * params.threads.clamp(1, 2));
+    let (gw, _) = split(rr, gemm_ws::<T>(m, k, params.threads));
 
     let mut rng = SplitMix(params.seed);
     let mut info = LanczosInfo {
@@ -594,7 +607,13 @@ pub fn lanczos_largest<T: Scalar<Real = f64>>(
                 select_columns(s, m, k, order, t);
             }
             // With two threads, each forms half of the columns (its own GEMM workspace).
-            let (gw0, gw1) = gw.split_at_mut(gemm_req());
+            let one = ritz_gemm_req::<T>(m, k);
+            let (gw0, gw1) = if params.threads >= 2 {
+                let (a, b) = gw.split_at_mut(one);
+                (a, &mut b[..one])
+            } else {
+                (&mut gw[..], &mut [][..])
+            };
             let half = if gw1.is_empty() { k } else { k / 2 };
             let (lo, hi) = vecs[..n * k].split_at_mut(half * n);
             let (t0, t1) = t[..k * m].split_at(half * m);

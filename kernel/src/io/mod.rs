@@ -13,8 +13,10 @@
 //! | PLY | ascii, binary little/big endian, any property order and type, `vertex_indices`/`vertex_index` | binary little endian with vertex colours |
 //! | STL | ascii and binary (vertices welded by exact position) | — |
 //!
-//! Containers: [`npy`]/[`npz`] (NumPy) and [`safetensors`] (network weights).
+//! Containers: [`npy`]/[`npz`] (NumPy; [`crc32`] is the ZIP checksum) and [`safetensors`]
+//! (network weights).
 
+pub mod crc32;
 mod lex;
 pub mod npy;
 pub mod npz;
