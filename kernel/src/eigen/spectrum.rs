@@ -45,6 +45,7 @@ use super::lanczos::{lanczos_largest, lanczos_req, LanczosParams};
 use super::shift_invert::ShiftInvert;
 use super::LinOp;
 use crate::error::{Error, Result};
+use crate::multiversion::multiversion;
 use crate::scalar::Scalar;
 use crate::sparse::{Csr, LdltSymbolic};
 use alloc::borrow::Cow;
@@ -584,77 +585,109 @@ fn pair_residuals<T: Scalar<Real = f64>>(
         .map(|i| libm::fabs(a.get(i, i).map(|x| x.re()).unwrap_or(0.0) + eps) / mass[i])
         .fold(0.0f64, f64::max);
     let floor = (1e-3 * lmax).max(1e-6 * rho).max(1e-300);
-    let sum4 = |v: [f64; 4]| (v[0] + v[1]) + (v[2] + v[3]);
-    // Columns in chunks of `CH`, interleaved row-major, so that `A·X` is one sparse-times-
-    // dense product (each entry `a_ij` applied to a whole row of `X`) and the sums run
-    // across the chunk's columns; every column's sums are formed in the same order as for
-    // a single vector (four interleaved partial sums over the rows).
-    const CH: usize = 32;
-    let part = |cols: core::ops::Range<usize>| -> (Vec<f64>, Vec<f64>) {
-        let (mut lam_out, mut res_out) = (Vec::new(), Vec::new());
-        let w_max = CH.min(cols.len());
-        let mut xr = alloc::vec![T::ZERO; n * w_max];
-        let mut yr = alloc::vec![T::ZERO; n * w_max];
-        let mut c0 = cols.start;
-        while c0 < cols.end {
-            let w = CH.min(cols.end - c0);
-            let (xr, yr) = (&mut xr[..n * w], &mut yr[..n * w]);
-            for c in 0..w {
-                let col = &vecs[(c0 + c) * n..(c0 + c + 1) * n];
-                for (i, &v) in col.iter().enumerate() {
-                    xr[i * w + c] = v;
-                }
-            }
-            // The shapes match by construction (n × w blocks of an n × n matrix).
-            let _ = a.mul_dense(xr, w, yr);
-            for (y, x) in yr.iter_mut().zip(xr.iter()) {
-                *y += x.scale(eps);
-            }
-            let mut lam = [0.0f64; CH];
-            match values {
-                Some(v) => lam[..w].copy_from_slice(&v[c0..c0 + w]),
-                None => {
-                    let (mut num, mut den) = ([[0.0f64; CH]; 4], [[0.0f64; CH]; 4]);
-                    for i in 0..n {
-                        let (x, y) = (&xr[i * w..(i + 1) * w], &yr[i * w..(i + 1) * w]);
-                        let (nu, de) = (&mut num[i % 4], &mut den[i % 4]);
-                        for c in 0..w {
-                            nu[c] += (x[c].conj() * y[c]).re();
-                            de[c] += x[c].abs2() * mass[i];
-                        }
-                    }
-                    for c in 0..w {
-                        let s = |a: &[[f64; CH]; 4]| sum4([a[0][c], a[1][c], a[2][c], a[3][c]]);
-                        lam[c] = s(&num) / s(&den);
-                    }
-                }
-            }
-            let (mut r2, mut b2) = ([[0.0f64; CH]; 4], [[0.0f64; CH]; 4]);
-            for i in 0..n {
-                let (x, y) = (&xr[i * w..(i + 1) * w], &yr[i * w..(i + 1) * w]);
-                let (r, b) = (&mut r2[i % 4], &mut b2[i % 4]);
-                for c in 0..w {
-                    let mx = x[c].scale(mass[i]);
-                    r[c] += (y[c] - mx.scale(lam[c])).abs2();
-                    b[c] += mx.abs2();
-                }
-            }
-            for c in 0..w {
-                let s = |a: &[[f64; CH]; 4]| sum4([a[0][c], a[1][c], a[2][c], a[3][c]]);
-                let res = libm::sqrt(s(&r2) / s(&b2).max(1e-300)) / libm::fabs(lam[c]).max(floor);
-                lam_out.push(lam[c]);
-                res_out.push(if res.is_nan() { f64::INFINITY } else { res });
-            }
-            c0 += w;
-        }
-        (lam_out, res_out)
-    };
+    // Half of the columns on each thread (see `residual_part`).
+    let part =
+        |cols: core::ops::Range<usize>| residual_part(a, eps, mass, values, vecs, floor, cols);
     let half = if threads >= 2 { k / 2 } else { k };
     let ((mut l0, mut r0), (l1, r1)) =
         crate::par::join(threads, || part(0..half), || part(half..k));
     l0.extend(l1);
     r0.extend(r1);
     (l0, r0)
+}
+
+/// Columns per chunk of [`residual_part`].
+const RES_CH: usize = 32;
+
+multiversion! {
+    /// Rayleigh quotients (or `values`) and residuals of the columns `cols` of `vecs` (see
+    /// [`pair_residuals`]), compiled for AVX-512F or AVX2 where the CPU has them (the same
+    /// bits: the sums keep their order).
+    fn residual_part<T: Scalar<Real = f64>>(
+        a: &Csr<T>,
+        eps: f64,
+        mass: &[f64],
+        values: Option<&[f64]>,
+        vecs: &[T],
+        floor: f64,
+        cols: core::ops::Range<usize>,
+    ) -> (Vec<f64>, Vec<f64>) => residual_part_impl
+}
+
+/// The body of [`residual_part`]: columns in chunks of [`RES_CH`], interleaved row-major,
+/// so that `A·X` is one sparse-times-dense product (each entry `a_ij` applied to a whole
+/// row of `X`) and the sums run across the chunk's columns; every column's sums are formed
+/// in the same order as for a single vector (four interleaved partial sums over the rows).
+#[inline(always)]
+fn residual_part_impl<T: Scalar<Real = f64>>(
+    a: &Csr<T>,
+    eps: f64,
+    mass: &[f64],
+    values: Option<&[f64]>,
+    vecs: &[T],
+    floor: f64,
+    cols: core::ops::Range<usize>,
+) -> (Vec<f64>, Vec<f64>) {
+    const CH: usize = RES_CH;
+    let n = mass.len();
+    let sum4 = |v: [f64; 4]| (v[0] + v[1]) + (v[2] + v[3]);
+    let (mut lam_out, mut res_out) = (Vec::new(), Vec::new());
+    let w_max = CH.min(cols.len());
+    let mut xr = alloc::vec![T::ZERO; n * w_max];
+    let mut yr = alloc::vec![T::ZERO; n * w_max];
+    let mut c0 = cols.start;
+    while c0 < cols.end {
+        let w = CH.min(cols.end - c0);
+        let (xr, yr) = (&mut xr[..n * w], &mut yr[..n * w]);
+        for c in 0..w {
+            let col = &vecs[(c0 + c) * n..(c0 + c + 1) * n];
+            for (i, &v) in col.iter().enumerate() {
+                xr[i * w + c] = v;
+            }
+        }
+        // The shapes match by construction (n × w blocks of an n × n matrix).
+        let _ = a.mul_dense(xr, w, yr);
+        for (y, x) in yr.iter_mut().zip(xr.iter()) {
+            *y += x.scale(eps);
+        }
+        let mut lam = [0.0f64; CH];
+        match values {
+            Some(v) => lam[..w].copy_from_slice(&v[c0..c0 + w]),
+            None => {
+                let (mut num, mut den) = ([[0.0f64; CH]; 4], [[0.0f64; CH]; 4]);
+                for i in 0..n {
+                    let (x, y) = (&xr[i * w..(i + 1) * w], &yr[i * w..(i + 1) * w]);
+                    let (nu, de) = (&mut num[i % 4], &mut den[i % 4]);
+                    for c in 0..w {
+                        nu[c] += (x[c].conj() * y[c]).re();
+                        de[c] += x[c].abs2() * mass[i];
+                    }
+                }
+                for c in 0..w {
+                    let s = |a: &[[f64; CH]; 4]| sum4([a[0][c], a[1][c], a[2][c], a[3][c]]);
+                    lam[c] = s(&num) / s(&den);
+                }
+            }
+        }
+        let (mut r2, mut b2) = ([[0.0f64; CH]; 4], [[0.0f64; CH]; 4]);
+        for i in 0..n {
+            let (x, y) = (&xr[i * w..(i + 1) * w], &yr[i * w..(i + 1) * w]);
+            let (r, b) = (&mut r2[i % 4], &mut b2[i % 4]);
+            for c in 0..w {
+                let mx = x[c].scale(mass[i]);
+                r[c] += (y[c] - mx.scale(lam[c])).abs2();
+                b[c] += mx.abs2();
+            }
+        }
+        for c in 0..w {
+            let s = |a: &[[f64; CH]; 4]| sum4([a[0][c], a[1][c], a[2][c], a[3][c]]);
+            let res = libm::sqrt(s(&r2) / s(&b2).max(1e-300)) / libm::fabs(lam[c]).max(floor);
+            lam_out.push(lam[c]);
+            res_out.push(if res.is_nan() { f64::INFINITY } else { res });
+        }
+        c0 += w;
+    }
+    (lam_out, res_out)
 }
 
 /// Checks with Sylvester's inertia that no eigenvalue below the largest one found was

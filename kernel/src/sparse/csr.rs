@@ -5,6 +5,7 @@
 //! with sorted indices, so it is written to `.npz` as is.
 
 use crate::error::{Error, Result};
+use crate::multiversion::multiversion;
 use crate::scalar::Scalar;
 use alloc::vec::Vec;
 
@@ -158,17 +159,7 @@ impl<T: Scalar> Csr<T> {
     pub fn mul_dense(&self, x: &[T], k: usize, y: &mut [T]) -> Result<()> {
         check_len("X in A·X", self.ncols * k, x.len())?;
         check_len("Y in A·X", self.nrows * k, y.len())?;
-        for i in 0..self.nrows {
-            let yi = &mut y[i * k..(i + 1) * k];
-            yi.fill(T::ZERO);
-            let (cols, vals) = self.row(i);
-            for (&j, &v) in cols.iter().zip(vals) {
-                let xj = &x[j * k..(j + 1) * k];
-                for (a, &b) in yi.iter_mut().zip(xj) {
-                    *a += v * b;
-                }
-            }
-        }
+        mul_dense_rows(&self.indptr, &self.indices, &self.data, x, k, y);
         Ok(())
     }
 
@@ -305,5 +296,42 @@ mod tests {
         assert!(Csr::<f64>::from_parts(2, 2, vec![0, 2, 2], vec![1, 0], vec![1.0, 1.0]).is_err());
         assert!(Csr::<f64>::from_parts(2, 2, vec![0, 2], vec![0, 1], vec![1.0, 1.0]).is_err());
         assert!(Csr::<f64>::from_parts(2, 2, vec![0, 1, 2], vec![0, 1], vec![1.0, 1.0]).is_ok());
+    }
+}
+
+multiversion! {
+    /// `Y ← A·X` for row-major `X` (`ncols × k`) and `Y` (`nrows × k`) of the CSR arrays
+    /// (lengths checked by the caller), compiled for AVX-512F or AVX2 where the CPU has
+    /// them (each row of `X` times an entry is a `k`-wide vector operation; the same bits).
+    fn mul_dense_rows<T: Scalar>(
+        indptr: &[usize],
+        indices: &[usize],
+        data: &[T],
+        x: &[T],
+        k: usize,
+        y: &mut [T],
+    ) => mul_dense_rows_impl
+}
+
+/// The body of [`mul_dense_rows`].
+#[inline(always)]
+fn mul_dense_rows_impl<T: Scalar>(
+    indptr: &[usize],
+    indices: &[usize],
+    data: &[T],
+    x: &[T],
+    k: usize,
+    y: &mut [T],
+) {
+    for i in 0..indptr.len().saturating_sub(1) {
+        let yi = &mut y[i * k..(i + 1) * k];
+        yi.fill(T::ZERO);
+        let (a, b) = (indptr[i], indptr[i + 1]);
+        for (&j, &v) in indices[a..b].iter().zip(&data[a..b]) {
+            let xj = &x[j * k..(j + 1) * k];
+            for (a, &b) in yi.iter_mut().zip(xj) {
+                *a += v * b;
+            }
+        }
     }
 }
