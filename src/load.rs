@@ -35,7 +35,13 @@ pub fn load(path: &Path, normalize: bool) -> Result<Loaded, String> {
         read_mesh(&bytes, fmt, &ReadLimits::default()).map_err(|e| format!("{name}: {e}"))?;
     let raw_topology = topology(&read.mesh);
     let (mut mesh, report) = clean(&read.mesh).map_err(|e| format!("{name}: {e}"))?;
-    let topo = topology(&mesh);
+    // When clean-up changed nothing, the input's topology serves (a millisecond or more
+    // on a 5k-vertex mesh).
+    let topo = if mesh == read.mesh {
+        raw_topology.clone()
+    } else {
+        topology(&mesh)
+    };
     let normalization = if normalize {
         Some(normalize_unit_area(&mut mesh).map_err(|e| format!("{name}: {e}"))?)
     } else {
