@@ -586,8 +586,15 @@ fn pair_residuals<T: Scalar<Real = f64>>(
         .fold(0.0f64, f64::max);
     let floor = (1e-3 * lmax).max(1e-6 * rho).max(1e-300);
     // Half of the columns on each thread (see `residual_part`).
-    let part =
-        |cols: core::ops::Range<usize>| residual_part(a, eps, mass, values, vecs, floor, cols);
+    let input = ResidualInput {
+        a,
+        eps,
+        mass,
+        values,
+        vecs,
+        floor,
+    };
+    let part = |cols: core::ops::Range<usize>| residual_part(&input, cols);
     let half = if threads >= 2 { k / 2 } else { k };
     let ((mut l0, mut r0), (l1, r1)) =
         crate::par::join(threads, || part(0..half), || part(half..k));
@@ -599,17 +606,23 @@ fn pair_residuals<T: Scalar<Real = f64>>(
 /// Columns per chunk of [`residual_part`].
 const RES_CH: usize = 32;
 
+/// What [`residual_part`] reads: the pairs `(values or Rayleigh quotients, columns of
+/// vecs)` of `(a + eps·I, mass)`, residuals relative to `max(|λ|, floor)`.
+struct ResidualInput<'a, T> {
+    a: &'a Csr<T>,
+    eps: f64,
+    mass: &'a [f64],
+    values: Option<&'a [f64]>,
+    vecs: &'a [T],
+    floor: f64,
+}
+
 multiversion! {
-    /// Rayleigh quotients (or `values`) and residuals of the columns `cols` of `vecs` (see
+    /// Rayleigh quotients (or the given values) and residuals of the columns `cols` (see
     /// [`pair_residuals`]), compiled for AVX-512F or AVX2 where the CPU has them (the same
     /// bits: the sums keep their order).
     fn residual_part<T: Scalar<Real = f64>>(
-        a: &Csr<T>,
-        eps: f64,
-        mass: &[f64],
-        values: Option<&[f64]>,
-        vecs: &[T],
-        floor: f64,
+        input: &ResidualInput<'_, T>,
         cols: core::ops::Range<usize>,
     ) -> (Vec<f64>, Vec<f64>) => residual_part_impl
 }
@@ -620,14 +633,17 @@ multiversion! {
 /// in the same order as for a single vector (four interleaved partial sums over the rows).
 #[inline(always)]
 fn residual_part_impl<T: Scalar<Real = f64>>(
-    a: &Csr<T>,
-    eps: f64,
-    mass: &[f64],
-    values: Option<&[f64]>,
-    vecs: &[T],
-    floor: f64,
+    input: &ResidualInput<'_, T>,
     cols: core::ops::Range<usize>,
 ) -> (Vec<f64>, Vec<f64>) {
+    let ResidualInput {
+        a,
+        eps,
+        mass,
+        values,
+        vecs,
+        floor,
+    } = *input;
     const CH: usize = RES_CH;
     let n = mass.len();
     let sum4 = |v: [f64; 4]| (v[0] + v[1]) + (v[2] + v[3]);

@@ -159,7 +159,7 @@ impl<T: Scalar> Csr<T> {
     pub fn mul_dense(&self, x: &[T], k: usize, y: &mut [T]) -> Result<()> {
         check_len("X in A·X", self.ncols * k, x.len())?;
         check_len("Y in A·X", self.nrows * k, y.len())?;
-        mul_dense_rows(&self.indptr, &self.indices, &self.data, x, k, y);
+        mul_dense_rows(self, x, k, y);
         Ok(())
     }
 
@@ -300,30 +300,17 @@ mod tests {
 }
 
 multiversion! {
-    /// `Y ← A·X` for row-major `X` (`ncols × k`) and `Y` (`nrows × k`) of the CSR arrays
-    /// (lengths checked by the caller), compiled for AVX-512F or AVX2 where the CPU has
-    /// them (each row of `X` times an entry is a `k`-wide vector operation; the same bits).
-    fn mul_dense_rows<T: Scalar>(
-        indptr: &[usize],
-        indices: &[usize],
-        data: &[T],
-        x: &[T],
-        k: usize,
-        y: &mut [T],
-    ) => mul_dense_rows_impl
+    /// `Y ← A·X` for row-major `X` (`ncols × k`) and `Y` (`nrows × k`) (lengths checked by
+    /// the caller), compiled for AVX-512F or AVX2 where the CPU has them (each row of `X`
+    /// times an entry is a `k`-wide vector operation; the same bits).
+    fn mul_dense_rows<T: Scalar>(a: &Csr<T>, x: &[T], k: usize, y: &mut [T]) => mul_dense_rows_impl
 }
 
 /// The body of [`mul_dense_rows`].
 #[inline(always)]
-fn mul_dense_rows_impl<T: Scalar>(
-    indptr: &[usize],
-    indices: &[usize],
-    data: &[T],
-    x: &[T],
-    k: usize,
-    y: &mut [T],
-) {
-    for i in 0..indptr.len().saturating_sub(1) {
+fn mul_dense_rows_impl<T: Scalar>(a: &Csr<T>, x: &[T], k: usize, y: &mut [T]) {
+    let (indptr, indices, data) = (&a.indptr, &a.indices, &a.data);
+    for i in 0..a.nrows {
         let yi = &mut y[i * k..(i + 1) * k];
         yi.fill(T::ZERO);
         let (a, b) = (indptr[i], indptr[i + 1]);
