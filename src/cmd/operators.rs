@@ -102,13 +102,7 @@ pub fn precompute_npz(
                 return Ok(Other::Pairs(complex));
             }
             let mut w = operator_arrays(l, &ops, spectra)?;
-            let t_complex = match complex {
-                Some((e, t)) => {
-                    add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
-                    Some(t)
-                }
-                None => None,
-            };
+            let t_complex = add_connection_pairs(&mut w, n, complex)?;
             Ok(Other::Archive(w, t_complex))
         });
         let (lap, mass) = ShapeOperators::laplacian_and_mass(&l.mesh).map_err(at)?;
@@ -143,13 +137,7 @@ pub fn precompute_npz(
         let (w, t_complex) = match (mine, other) {
             (_, Other::Archive(w, t)) => (w, t),
             (Some(mut w), Other::Pairs(complex)) => {
-                let t = match complex {
-                    Some((e, t)) => {
-                        add_pairs(&mut w, ["cevals", "cevecs"], n, e)?;
-                        Some(t)
-                    }
-                    None => None,
-                };
+                let t = add_connection_pairs(&mut w, n, complex)?;
                 (w, t)
             }
             (None, Other::Pairs(_)) => {
@@ -184,6 +172,21 @@ pub fn precompute_npz(
         detail.join(", ")
     );
     Ok((bytes, summary))
+}
+
+/// Adds the connection spectrum (if computed) as `cevals`/`cevecs`; returns its time.
+fn add_connection_pairs(
+    w: &mut NpzWriter,
+    n: usize,
+    complex: Option<(EigenPairs<duofm_kernel::Complex64>, f64)>,
+) -> Result<Option<f64>, String> {
+    match complex {
+        Some((e, t)) => {
+            add_pairs(w, ["cevals", "cevecs"], n, e)?;
+            Ok(Some(t))
+        }
+        None => Ok(None),
+    }
 }
 
 /// What the second thread of [`precompute_npz`] hands back: the archive with the operator
