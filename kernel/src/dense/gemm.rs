@@ -20,9 +20,9 @@
 //!
 //! With the `std` feature the x86-64 kernel is chosen at run time from the CPU's features;
 //! without it, from the compile-time target features. The routine allocates nothing: the
-//! caller passes a packing buffer of [`gemm_req`] elements. With the `parallel` feature, a
-//! buffer of two such workspaces asks for two threads (the rows of `C` are split); the
-//! caller thus chooses the parallelism by the memory it provides.
+//! caller passes a packing buffer of [`gemm_req_for`] elements (at most [`gemm_req`]). With
+//! the `parallel` feature, a buffer of two such workspaces asks for two threads (the rows
+//! of `C` are split); the caller thus chooses the parallelism by the memory it provides.
 
 use crate::error::{Error, Result};
 use crate::scalar::Real;
@@ -223,7 +223,8 @@ pub const fn gemm_req_for(m: usize, n: usize, k: usize) -> usize {
 
 /// `C ← α·A·B + β·C` with the fastest kernel for this CPU (`A`: m×k, `B`: k×n, `C`: m×n).
 ///
-/// When `β = 0`, `C` is not read (it may hold NaN). `work` must hold [`gemm_req`] elements.
+/// When `β = 0`, `C` is not read (it may hold NaN). `work` must hold [`gemm_req_for`]`(m, n, k)`
+/// elements ([`gemm_req`] serves every shape).
 pub fn gemm<T: GemmScalar>(
     alpha: T,
     a: MatRef<'_, T>,

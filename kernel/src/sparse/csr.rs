@@ -236,6 +236,29 @@ fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
     }
 }
 
+multiversion! {
+    /// `Y ← A·X` for row-major `X` (`ncols × k`) and `Y` (`nrows × k`) (lengths checked by
+    /// the caller), compiled for AVX-512F or AVX2 where the CPU has them (each row of `X`
+    /// times an entry is a `k`-wide vector operation; the same bits).
+    fn mul_dense_rows<T: Scalar>(a: &Csr<T>, x: &[T], k: usize, y: &mut [T]) => mul_dense_rows_impl
+}
+
+/// The body of [`mul_dense_rows`].
+#[inline(always)]
+fn mul_dense_rows_impl<T: Scalar>(a: &Csr<T>, x: &[T], k: usize, y: &mut [T]) {
+    for i in 0..a.nrows {
+        let yi = &mut y[i * k..(i + 1) * k];
+        yi.fill(T::ZERO);
+        let (cols, vals) = a.row(i);
+        for (&j, &v) in cols.iter().zip(vals) {
+            let xj = &x[j * k..(j + 1) * k];
+            for (a, &b) in yi.iter_mut().zip(xj) {
+                *a += v * b;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -296,29 +319,5 @@ mod tests {
         assert!(Csr::<f64>::from_parts(2, 2, vec![0, 2, 2], vec![1, 0], vec![1.0, 1.0]).is_err());
         assert!(Csr::<f64>::from_parts(2, 2, vec![0, 2], vec![0, 1], vec![1.0, 1.0]).is_err());
         assert!(Csr::<f64>::from_parts(2, 2, vec![0, 1, 2], vec![0, 1], vec![1.0, 1.0]).is_ok());
-    }
-}
-
-multiversion! {
-    /// `Y ← A·X` for row-major `X` (`ncols × k`) and `Y` (`nrows × k`) (lengths checked by
-    /// the caller), compiled for AVX-512F or AVX2 where the CPU has them (each row of `X`
-    /// times an entry is a `k`-wide vector operation; the same bits).
-    fn mul_dense_rows<T: Scalar>(a: &Csr<T>, x: &[T], k: usize, y: &mut [T]) => mul_dense_rows_impl
-}
-
-/// The body of [`mul_dense_rows`].
-#[inline(always)]
-fn mul_dense_rows_impl<T: Scalar>(a: &Csr<T>, x: &[T], k: usize, y: &mut [T]) {
-    let (indptr, indices, data) = (&a.indptr, &a.indices, &a.data);
-    for i in 0..a.nrows {
-        let yi = &mut y[i * k..(i + 1) * k];
-        yi.fill(T::ZERO);
-        let (a, b) = (indptr[i], indptr[i + 1]);
-        for (&j, &v) in indices[a..b].iter().zip(&data[a..b]) {
-            let xj = &x[j * k..(j + 1) * k];
-            for (a, &b) in yi.iter_mut().zip(xj) {
-                *a += v * b;
-            }
-        }
     }
 }
