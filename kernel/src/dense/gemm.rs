@@ -33,6 +33,12 @@ const KC: usize = 256;
 const MC: usize = 192;
 /// Columns of one packed `B` block.
 const NC: usize = 1024;
+/// Most row panels of `A` (of `MR` rows) for which a row-major `B` is read in place
+/// rather than packed (see [`gemm_with`]). Measured on 128-row products `AᵀB` with
+/// `k = 5 000`: AVX-512 (11 panels) 92 → 129 GFLOP/s reading in place; AVX2 (22 panels)
+/// 108–119 in place, 130–141 packed; `f64` AVX2 Ritz product of 16 rows (3 panels) 29 in
+/// place, 20 packed.
+const DIRECT_B_PANELS: usize = 12;
 /// Largest micro-tile over all kernels (`MR · NR`).
 const MAX_TILE: usize = 12 * 32;
 
@@ -327,11 +333,12 @@ pub fn gemm_with<T: GemmScalar>(
     let acc = &mut rest[..mr * nr];
     // With a fused kernel, a `B` with unit column stride is read in place (full panels
     // of `nr` columns; only the last, partial panel is packed) when few row panels of `A`
-    // reuse it (`m ≤ MC`, the long products `AᵀB` of weight gradients and spectral
-    // projections, whose `B` is large): there the copy costs more than it saves. With
-    // many row panels the packed, contiguous panel is worth its copy (a strided panel
-    // maps onto few L1 sets).
-    let b_direct = kernel.fused.is_some() && b.cs == 1 && m <= MC;
+    // reuse it (at most `DIRECT_B_PANELS`: the long products `AᵀB` of weight gradients
+    // and spectral projections with the 12-row AVX-512 kernel, the eigensolver's Ritz
+    // products of few vectors): there the copy costs more than it saves. With more row
+    // panels (the same products with the 6-row AVX2 kernel: 22 panels for 128 rows) the
+    // packed, contiguous panel is worth its copy (a strided panel maps onto few L1 sets).
+    let b_direct = kernel.fused.is_some() && b.cs == 1 && m.div_ceil(mr) <= DIRECT_B_PANELS;
     let mut jc = 0;
     while jc < n {
         let nc = NC.min(n - jc);
