@@ -2,7 +2,9 @@
 //! pass, on a real FAUST_r shape: each layer, one block (training mode, fixed dropout
 //! masks), the whole network, and the complete DUO-FM loss (both networks and both map
 //! layers). For a random direction `u`, `(L(θ + h u) − L(θ − h u)) / 2h` must agree with
-//! `⟨∇L, u⟩` to a relative `1e-6`.
+//! `⟨∇L, u⟩` to a relative `1e-6`. The training step, which reorders the same computation
+//! (the output layer applied after the projections), must give the gradient of that
+//! checked composition.
 
 mod common;
 
@@ -15,6 +17,7 @@ use duofm_kernel::nn::rng::Rng;
 use duofm_kernel::nn::{diffusion, gradient_features, linear};
 use duofm_kernel::nn::{DiffusionNet, Mode, NetConfig, ShapeInput, Tape};
 use duofm_kernel::precompute::precompute;
+use duofm_kernel::train::{dropout_seeds, TrainShape, Trainer};
 
 /// Step for the layers with bounded third derivatives (linear, diffusion): central
 /// differences err by `O(h²)` there, so a larger step keeps rounding error small.
@@ -160,7 +163,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
         let mut ks = vec![0.0; s.k * c];
         let (mut dt, mut dx, mut nc) = (vec![0.0; c], vec![0.0; n * c], vec![0.0; n * c]);
         diffusion::backward(
-            s, &t, &xs0, c, &r, c, &mut dt, &mut dx, c, &mut ks, &mut nc, &mut work,
+            s, &t, &xs0, c, &r, c, &mut dt, &mut dx, c, &mut ks, false, &mut nc, &mut work,
         )
         .unwrap();
         let mut g = dt;
@@ -411,4 +414,99 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             &mut rng,
         );
     }
+}
+
+/// The training step's gradient (f32 network, the output layer folded into the map layers'
+/// projections, two threads) against the plain composition checked above: network
+/// forward to the features, `pair_loss` with its feature gradient, network backward.
+#[test]
+fn training_step_gradient_is_the_composed_gradient() {
+    let Some(sa) = faust("tr_reg_080") else {
+        return;
+    };
+    let Some(sb) = faust("tr_reg_081") else {
+        return;
+    };
+    let p = FmapParams::default();
+    let (ta, tb) = (
+        TrainShape::new(&sa, &p).unwrap(),
+        TrainShape::new(&sb, &p).unwrap(),
+    );
+    let net = DiffusionNet::<f32>::new(NetConfig::default(), 3).unwrap();
+    let mut tr = Trainer::new(net.clone(), p);
+    let seed = 11;
+    let rep = tr.loss_and_gradient(&ta, &tb, seed).unwrap();
+    let got = tr.gradient().to_vec();
+
+    let [da, db] = dropout_seeds(seed);
+    let d = net.config.c_out;
+    let mut grads = vec![0.0f32; net.layout.total];
+    let (mut tpa, mut tpb) = (Tape::new(), Tape::new());
+    let (mut fa, mut fb) = (vec![0.0f32; ta.n() * d], vec![0.0f32; tb.n() * d]);
+    net.forward(
+        &ta.input,
+        &ta.wks,
+        Mode::Train { seed: da },
+        &mut tpa,
+        &mut fa,
+    )
+    .unwrap();
+    net.forward(
+        &tb.input,
+        &tb.wks,
+        Mode::Train { seed: db },
+        &mut tpb,
+        &mut fb,
+    )
+    .unwrap();
+    let to64 = |v: &[f32]| v.iter().map(|&x| x as f64).collect::<Vec<f64>>();
+    let (mut ga, mut gb) = (vec![0.0; ta.n() * d], vec![0.0; tb.n() * d]);
+    let o = pair_loss(
+        &ta.pair,
+        &tb.pair,
+        &to64(&fa),
+        &to64(&fb),
+        d,
+        &p,
+        Some((&mut ga, &mut gb)),
+    )
+    .unwrap();
+    let to32 = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    net.backward(&ta.input, &ta.wks, &mut tpa, &to32(&ga), &mut grads, None)
+        .unwrap();
+    net.backward(&tb.input, &tb.wks, &mut tpb, &to32(&gb), &mut grads, None)
+        .unwrap();
+    let le = (rep.loss - o.loss).abs() / o.loss;
+    println!(
+        "training step: loss {} vs {} (relative {le:.1e})",
+        rep.loss, o.loss
+    );
+    assert!(le < 1e-5, "loss differs by {le:.2e}");
+    // Tensor by tensor (a small tensor such as a bias would hide in a global norm).
+    let mut worst = (0.0f64, String::new());
+    for t in &net.layout.tensors {
+        let r = t.offset..t.offset + t.len();
+        let num: f64 = got[r.clone()]
+            .iter()
+            .zip(&grads[r.clone()])
+            .map(|(&x, &y)| ((x - y) as f64).powi(2))
+            .sum();
+        let den: f64 = grads[r].iter().map(|&y| (y as f64).powi(2)).sum();
+        let e = (num / den.max(1e-300)).sqrt();
+        if e > worst.0 {
+            worst = (e, t.name.clone());
+        }
+    }
+    println!(
+        "training step: worst tensor gradient relative error {:.1e} ({})",
+        worst.0, worst.1
+    );
+    // Both sides round in f32 (the reference sums a bias gradient over 5 000 rows in f32,
+    // ~1e-4 relative); a wrong term is off by O(1).
+    assert!(
+        worst.0 < 1e-3,
+        "gradient of {} differs by {:.2e}",
+        worst.1,
+        worst.0
+    );
 }

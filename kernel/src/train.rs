@@ -9,6 +9,7 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
+use crate::dense::{gemm, MatMut, MatRef};
 use crate::descriptors::{wks, WksParams};
 use crate::error::{Error, Result};
 use crate::fmap::{pair_loss_projected, spectral_gradient, FmapParams, PairShape};
@@ -24,6 +25,9 @@ pub struct TrainShape {
     pub wks: Vec<f32>,
     /// Map-layer data (f64).
     pub pair: PairShape,
+    /// Column sums `Pᵀ 1` of the map layers' basis (`k + 2k_Q`): the projection of a
+    /// constant feature, through which the output layer's bias reaches the map layers.
+    pub basis_sum: Vec<f64>,
 }
 
 impl TrainShape {
@@ -46,10 +50,19 @@ impl TrainShape {
                 what: "WKS descriptors in f32 (eigenvector entries too large)",
             });
         }
+        let pair = PairShape::new(&s.evecs, &s.evals, &s.mass, sg, &s.cevals, fmap)?;
+        let w = pair.width();
+        let mut basis_sum = vec![0.0; w];
+        for row in pair.basis.chunks_exact(w) {
+            for (t, &v) in basis_sum.iter_mut().zip(row) {
+                *t += v;
+            }
+        }
         Ok(TrainShape {
             input: ShapeInput::from_f64(&s.evecs, &s.evals, &s.mass, &s.grad_x, &s.grad_y)?,
             wks,
-            pair: PairShape::new(&s.evecs, &s.evals, &s.mass, sg, &s.cevals, fmap)?,
+            pair,
+            basis_sum,
         })
     }
 
@@ -73,15 +86,25 @@ pub struct StepReport {
     pub grad_norm: f64,
 }
 
+/// One shape's buffers. The network runs without its output layer: the map layers only
+/// need `Pᵀ F` with `F = X Wᵀ + 1 bᵀ` (`X` the last block's output, `W`, `b` the output
+/// layer), so the step forms `Pᵀ F = (Pᵀ X) Wᵀ + (Pᵀ 1) bᵀ` and takes the gradient back
+/// the same way (`∂X = P (G W)`, `∂W = Gᵀ (Pᵀ X)`, `∂b = Gᵀ (Pᵀ 1)` for `G = ∂(Pᵀ F)`):
+/// three products over all vertices fewer than forming `F` and `∂F`.
 #[derive(Clone, Debug)]
 struct Side {
     tape: Tape<f32>,
-    out: Vec<f32>,
     grads: Vec<f32>,
-    gf: Vec<f32>,
-    /// `out` in f64 for the map layers, and the f64 gradient they return.
+    /// `X` in f64 for the projection, and the f64 gradient `∂X` it returns.
     out64: Vec<f64>,
     gf64: Vec<f64>,
+    /// The output layer's weight in f64 (`c_out × C`).
+    w64: Vec<f64>,
+    /// `Pᵀ X` (`(k + 2k_Q) × C`).
+    projh: Vec<f64>,
+    /// `G W` (rows of `G` × `C`) and `∂W` (`c_out × C`), f64.
+    gh: Vec<f64>,
+    dw64: Vec<f64>,
     /// The projected features `Pᵀ F` (computed on the side's own thread).
     proj: Vec<f64>,
     /// The map layers' gradient with respect to `proj` (empty before the map layers ran),
@@ -112,51 +135,99 @@ pub struct Trainer {
 /// Forward pass of one shape and the projection of its features onto the map layers'
 /// basis (`side.proj`), on the caller's thread.
 fn run_side(net: &DiffusionNet<f32>, s: &TrainShape, mode: Mode, side: &mut Side) -> Result<()> {
-    let c_out = net.config.c_out;
-    side.out.resize(s.n() * c_out, 0.0);
-    net.forward(&s.input, &s.wks, mode, &mut side.tape, &mut side.out)?;
+    let (c, c_out) = (net.config.width, net.config.c_out);
+    net.forward_hidden(&s.input, &s.wks, mode, &mut side.tape)?;
     side.out64.clear();
-    side.out64.extend(side.out.iter().map(|&v| v as f64));
+    side.out64
+        .extend(side.tape.hidden().iter().map(|&v| v as f64));
     side.work.resize(crate::dense::gemm_req(), 0.0);
     s.pair
-        .project(&side.out64, c_out, &mut side.proj, &mut side.work)?;
+        .project(&side.out64, c, &mut side.projh, &mut side.work)?;
+    // The output layer on the projection: Pᵀ F = (Pᵀ X) Wᵀ + (Pᵀ 1) bᵀ.
+    let (w, b) = net.output_layer();
+    side.w64.clear();
+    side.w64.extend(w.iter().map(|&v| v as f64));
+    let rows = s.pair.width();
+    side.proj.clear();
+    for &t in &s.basis_sum {
+        side.proj.extend(b.iter().map(|&bv| t * bv as f64));
+    }
+    gemm(
+        1.0,
+        MatRef::row_major(&side.projh, rows, c)?,
+        MatRef::row_major(&side.w64, c_out, c)?.t(),
+        1.0,
+        MatMut::row_major(&mut side.proj, rows, c_out)?,
+        &mut side.work,
+    )?;
+    if !side.proj.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "network output",
+        });
+    }
     Ok(())
 }
 
 /// The map layers' gradient taken back to the features (`side.gf`), then the backward pass
 /// of one shape, on the caller's thread.
 fn back_side(net: &DiffusionNet<f32>, s: &TrainShape, side: &mut Side) -> Result<()> {
-    let c_out = net.config.c_out;
+    let (c, c_out) = (net.config.width, net.config.c_out);
     if side.gproj.is_empty() {
         return Err(Error::InvalidParameter {
             what: "backward pass without the map layers' gradient",
         });
     }
-    side.gf64.resize(s.n() * c_out, 0.0);
-    s.pair.project_back(
-        &side.gproj,
-        side.gproj_q,
-        c_out,
-        &mut side.gf64,
+    // G has the rows of A only, or of A and A_Q.
+    let rows = side.gproj.len() / c_out;
+    let g = MatRef::row_major(&side.gproj, rows, c_out)?;
+    side.gh.resize(rows * c, 0.0);
+    gemm(
+        1.0,
+        g,
+        MatRef::row_major(&side.w64, c_out, c)?,
+        0.0,
+        MatMut::row_major(&mut side.gh, rows, c)?,
         &mut side.work,
     )?;
+    side.gf64.resize(s.n() * c, 0.0);
+    s.pair
+        .project_back(&side.gh, side.gproj_q, c, &mut side.gf64, &mut side.work)?;
     // A finite loss can still have an overflowing gradient (huge weights or features).
     if !side.gf64.iter().all(|g| g.is_finite()) {
         return Err(Error::NonFiniteResult {
             what: "functional-map loss gradient",
         });
     }
-    side.gf.clear();
-    side.gf.extend(side.gf64.iter().map(|&v| v as f32));
     side.grads.iter_mut().for_each(|g| *g = 0.0);
-    net.backward(
-        &s.input,
-        &s.wks,
-        &mut side.tape,
-        &side.gf,
-        &mut side.grads,
-        None,
-    )
+    // The output layer: ∂W = Gᵀ (Pᵀ X), ∂b = Gᵀ (Pᵀ 1).
+    side.dw64.resize(c_out * c, 0.0);
+    gemm(
+        1.0,
+        g.t(),
+        MatRef::row_major(&side.projh[..rows * c], rows, c)?,
+        0.0,
+        MatMut::row_major(&mut side.dw64, c_out, c)?,
+        &mut side.work,
+    )?;
+    let last = net.layout.last;
+    let (dw, rest) = side.grads[last..].split_at_mut(c_out * c);
+    for (d, &v) in dw.iter_mut().zip(&side.dw64) {
+        *d = v as f32;
+    }
+    for (j, d) in rest[..c_out].iter_mut().enumerate() {
+        *d = (0..rows)
+            .map(|r| side.gproj[r * c_out + j] * s.basis_sum[r])
+            .sum::<f64>() as f32;
+    }
+    for (d, &v) in side.tape.hidden_grad_mut().iter_mut().zip(&side.gf64) {
+        *d = v as f32;
+    }
+    net.backward_hidden(&s.input, &s.wks, &mut side.tape, &mut side.grads, None)
+}
+
+/// The dropout seeds of the source and the target network of a step drawn with `seed`.
+pub fn dropout_seeds(seed: u64) -> [u64; 2] {
+    [seed, seed ^ 0x5DEE_CE66_D1CE_5EED]
 }
 
 impl Trainer {
@@ -165,11 +236,13 @@ impl Trainer {
         let total = net.layout.total;
         let side = || Side {
             tape: Tape::new(),
-            out: Vec::new(),
             grads: vec![0.0; total],
-            gf: Vec::new(),
             out64: Vec::new(),
             gf64: Vec::new(),
+            w64: Vec::new(),
+            projh: Vec::new(),
+            gh: Vec::new(),
+            dw64: Vec::new(),
             proj: Vec::new(),
             gproj: Vec::new(),
             gproj_q: false,
@@ -239,17 +312,35 @@ impl Trainer {
         })
     }
 
-    /// One training step on the ordered pair (`a` → `b`); `seed` draws the dropout masks.
+    /// One training step on the ordered pair (`a` → `b`); `seed` draws the dropout masks:
+    /// [`loss_and_gradient`](Self::loss_and_gradient), the optional clipping, one Adam
+    /// update.
     pub fn step(&mut self, a: &TrainShape, b: &TrainShape, seed: u64) -> Result<StepReport> {
+        let rep = self.loss_and_gradient(a, b, seed)?;
+        let grads = &mut self.sides[0].grads;
+        if let Some(c) = self.clip_grad {
+            if rep.grad_norm > c {
+                let f = (c / rep.grad_norm) as f32;
+                grads.iter_mut().for_each(|g| *g *= f);
+            }
+        }
+        self.adam.step(&mut self.net.params, grads)?;
+        Ok(rep)
+    }
+
+    /// The loss of the ordered pair (`a` → `b`) in training mode and its gradient with
+    /// respect to the network's parameters ([`gradient`](Self::gradient) afterwards); the
+    /// weights are not changed (but the diffusion times are clamped, as before every
+    /// forward pass).
+    pub fn loss_and_gradient(
+        &mut self,
+        a: &TrainShape,
+        b: &TrainShape,
+        seed: u64,
+    ) -> Result<StepReport> {
         self.net.clamp_times();
-        self.forward_both(
-            a,
-            b,
-            Mode::Train { seed },
-            Mode::Train {
-                seed: seed ^ 0x5DEE_CE66_D1CE_5EED,
-            },
-        )?;
+        let [sa, sb] = dropout_seeds(seed);
+        self.forward_both(a, b, Mode::Train { seed: sa }, Mode::Train { seed: sb })?;
         let rep = self.map_layers(a, b, true)?;
         {
             let net = &self.net;
@@ -289,22 +380,16 @@ impl Trainer {
                 .map(|&g| (g as f64) * (g as f64))
                 .sum::<f64>(),
         );
-        if let Some(c) = self.clip_grad {
-            if norm > c {
-                let f = (c / norm) as f32;
-                s0.grads.iter_mut().for_each(|g| *g *= f);
-            }
-        }
-        self.adam.step(&mut self.net.params, &s0.grads)?;
         Ok(StepReport {
             grad_norm: norm,
             ..rep
         })
     }
 
-    /// The network outputs of the last forward pass (`a`'s and `b`'s features).
-    pub fn features(&self) -> (&[f32], &[f32]) {
-        (&self.sides[0].out, &self.sides[1].out)
+    /// The parameter gradient of the last [`loss_and_gradient`](Self::loss_and_gradient)
+    /// (in [`step`](Self::step): after clipping; same layout as the parameters).
+    pub fn gradient(&self) -> &[f32] {
+        &self.sides[0].grads
     }
 }
 

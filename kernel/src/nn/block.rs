@@ -13,6 +13,7 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
+use crate::dense::{gemm, MatMut, MatRef};
 use crate::error::Result;
 use crate::multiversion::multiversion;
 use crate::nn::rng::Rng;
@@ -60,6 +61,8 @@ pub struct Scratch<T> {
     pub nc: Vec<T>,
     /// `k × C`.
     pub ks: Vec<T>,
+    /// `k × max(H, C)` (the first MLP layer's gradient in the spectral basis).
+    pub ko: Vec<T>,
     /// `∂x_d`, `n × C`.
     pub dxd: Vec<T>,
     /// `∂g`, `n × C`.
@@ -106,6 +109,7 @@ impl<T: NnFloat> Scratch<T> {
     pub fn prepare(&mut self, n: usize, k: usize, c: usize, hmax: usize, threads: usize) {
         grow(&mut self.nc, n * c);
         grow(&mut self.ks, k * c);
+        grow(&mut self.ko, k * hmax.max(c));
         grow(&mut self.dxd, n * c);
         grow(&mut self.dg, n * c);
         grow(&mut self.dy, 4 * n * c);
@@ -220,6 +224,7 @@ pub fn backward<T: NnFloat>(
 ) -> Result<()> {
     let n = s.n;
     let nl = lay.mlp.len();
+    let times = &params[lay.time..lay.time + c];
     // Scale of the units dropout kept (1 in evaluation mode).
     let keep = T::from_f64(dropout.map_or(1.0, |p| 1.0 / (1.0 - p)));
     // MLP, last layer first. `∂(layer output)` is `dout` for the last layer, then
@@ -258,9 +263,15 @@ pub fn backward<T: NnFloat>(
             }
             core::mem::swap(&mut cur, &mut nxt);
         } else {
+            // The diffused features' share of this layer is taken in the spectral basis:
+            // with `x_d = Φ K` (`K = e^{−λt} ⊙ x_s`, k × C) and `T = Φᵀ ∂z` (k × o),
+            // `∂W_d = ∂zᵀ x_d = Tᵀ K` and its part of `∂S = Φᵀ ∂x_d` is `T W_d`; so
+            // neither `∂z W_d` (n × C) nor `∂zᵀ x_d` is formed (one n-row product
+            // fewer than the plain backward, the same result up to rounding).
             let parts = [(&tape.x[..], c), (&tape.xd[..], c), (&tape.g[..], c)];
-            linear::backward(
+            linear::backward_skipping(
                 &parts,
+                Some(1),
                 n,
                 w,
                 o,
@@ -268,12 +279,37 @@ pub fn backward<T: NnFloat>(
                 dy,
                 dw,
                 db,
-                &mut [
-                    Some(&mut dx[..n * c]),
-                    Some(&mut scratch.dxd[..]),
-                    Some(&mut scratch.dg[..]),
-                ],
+                &mut [Some(&mut dx[..n * c]), None, Some(&mut scratch.dg[..])],
                 false,
+                &mut scratch.work,
+            )?;
+            let k = s.k;
+            let phi = MatRef::row_major(&s.evecs, n, k)?;
+            let t = &mut scratch.ko[..k * o];
+            gemm(
+                T::ONE,
+                phi.t(),
+                MatRef::row_major(&dy[..n * o], n, o)?,
+                T::ZERO,
+                MatMut::row_major(t, k, o)?,
+                &mut scratch.work,
+            )?;
+            let kd = &mut scratch.ks[..k * c];
+            diffusion::decayed(s, times, &tape.xs, c, kd);
+            gemm(
+                T::ONE,
+                MatRef::row_major(t, k, o)?.t(),
+                MatRef::row_major(kd, k, c)?,
+                T::ONE,
+                MatMut::new(&mut dw[c..], o, c, i)?,
+                &mut scratch.work,
+            )?;
+            gemm(
+                T::ONE,
+                MatRef::row_major(t, k, o)?,
+                MatRef::new(&w[c..], o, c, i, 1)?,
+                T::ZERO,
+                MatMut::row_major(kd, k, c)?,
                 &mut scratch.work,
             )?;
         }
@@ -282,7 +318,8 @@ pub fn backward<T: NnFloat>(
     for (d, &g) in dx[..n * c].iter_mut().zip(&dout[..n * c]) {
         *d += g;
     }
-    // Gradient features: ∂g adds into ∂x_d.
+    // Gradient features: ∂g gives the rest of ∂x_d.
+    scratch.dxd[..n * c].fill(T::ZERO);
     let wcat = &params[lay.a..lay.a + 2 * c * c];
     gradient_features::backward(
         s,
@@ -302,7 +339,6 @@ pub fn backward<T: NnFloat>(
         &mut scratch.cc,
         &mut scratch.work,
     )?;
-    let times = &params[lay.time..lay.time + c];
     diffusion::backward(
         s,
         times,
@@ -314,6 +350,7 @@ pub fn backward<T: NnFloat>(
         dx,
         c,
         &mut scratch.ks,
+        true,
         &mut scratch.nc,
         &mut scratch.work,
     )

@@ -7,7 +7,8 @@
 //! x_d  = Φ (e^{−λ t} ⊙ x_s)              (n × C)
 //! ```
 //! Backward, from `∂x_d`: `∂S = Φᵀ ∂x_d`, `∂t_c = −Σ_k λ_k e^{−λ_k t_c} x_s[k,c] ∂S[k,c]`,
-//! `∂x = M Φ (e^{−λ t} ⊙ ∂S)`.
+//! `∂x = M Φ (e^{−λ t} ⊙ ∂S)`. A share of `∂S` may come in already projected (see
+//! [`backward`]).
 
 use crate::dense::{gemm, MatMut, MatRef};
 use crate::error::Result;
@@ -57,14 +58,7 @@ pub fn forward<T: NnFloat>(
         MatMut::row_major(&mut xs[..k * c], k, c)?,
         work,
     )?;
-    for q in 0..k {
-        let lam = s.evals[q];
-        for ch in 0..c {
-            // Terms below the smallest normal number are dropped (they are < 1e-38 and
-            // would make the next product crawl; see `NnFloat::flush_subnormal`).
-            ks[q * c + ch] = ((-(lam * clamp(times[ch]))).exp() * xs[q * c + ch]).flush_subnormal();
-        }
-    }
+    decayed(s, times, xs, c, ks);
     gemm(
         T::ONE,
         phi,
@@ -75,8 +69,25 @@ pub fn forward<T: NnFloat>(
     )
 }
 
+/// The diffused spectral coefficients `e^{−λt} ⊙ x_s` (`k × c`) into `out`, as the forward
+/// pass multiplies them by `Φ` (so `x_d = Φ · out`).
+pub fn decayed<T: NnFloat>(s: &ShapeInput<T>, times: &[T], xs: &[T], c: usize, out: &mut [T]) {
+    for q in 0..s.k {
+        let lam = s.evals[q];
+        for ch in 0..c {
+            // Terms below the smallest normal number are dropped (they are < 1e-38 and
+            // would make the next product crawl; see `NnFloat::flush_subnormal`).
+            out[q * c + ch] =
+                ((-(lam * clamp(times[ch]))).exp() * xs[q * c + ch]).flush_subnormal();
+        }
+    }
+}
+
 /// Backward. Accumulates `∂t` into `dtimes` and `∂x` into `dx` (stride `lddx`).
-/// `ks` (`k × c`) and `nc` (`n × c`) are scratch.
+/// `ks` (`k × c`) and `nc` (`n × c`) are scratch. With `extra`, `ks` holds on entry a
+/// part of `∂S = Φᵀ ∂x_d` that the caller computed in the spectral basis, and `dxd` the
+/// rest of `∂x_d` (DiffusionNet's block passes the first MLP layer's share this way, so
+/// that share is never formed on the vertices).
 #[allow(clippy::too_many_arguments)]
 pub fn backward<T: NnFloat>(
     s: &ShapeInput<T>,
@@ -89,6 +100,7 @@ pub fn backward<T: NnFloat>(
     dx: &mut [T],
     lddx: usize,
     ks: &mut [T],
+    extra: bool,
     nc: &mut [T],
     work: &mut [T],
 ) -> Result<()> {
@@ -98,7 +110,7 @@ pub fn backward<T: NnFloat>(
         T::ONE,
         phi.t(),
         MatRef::new(dxd, n, c, lddxd, 1)?,
-        T::ZERO,
+        if extra { T::ONE } else { T::ZERO },
         MatMut::row_major(&mut ks[..k * c], k, c)?,
         work,
     )?;

@@ -79,19 +79,45 @@ pub fn backward<T: NnFloat>(
     accumulate: bool,
     work: &mut [T],
 ) -> Result<()> {
+    backward_skipping(
+        parts, None, n, w, out, inp, dy, dw, db, dx, accumulate, work,
+    )
+}
+
+/// [`backward`] without the `∂W` block of part `skip` (when `Some`): the caller computes
+/// that block itself from a cheaper, factored form of the part (DiffusionNet's block does
+/// so for the diffused features, in the spectral basis). The part's data is not read then
+/// (it may be empty).
+#[allow(clippy::too_many_arguments)]
+pub fn backward_skipping<T: NnFloat>(
+    parts: &[Part<'_, T>],
+    skip: Option<usize>,
+    n: usize,
+    w: &[T],
+    out: usize,
+    inp: usize,
+    dy: &[T],
+    dw: &mut [T],
+    db: &mut [T],
+    dx: &mut [Option<&mut [T]>],
+    accumulate: bool,
+    work: &mut [T],
+) -> Result<()> {
     check_parts(parts, inp)?;
     let dym = MatRef::row_major(&dy[..n * out], n, out)?;
     let mut col = 0;
     for (p, &(x, cols)) in parts.iter().enumerate() {
-        let xm = MatRef::row_major(&x[..n * cols], n, cols)?;
-        gemm(
-            T::ONE,
-            dym.t(),
-            xm,
-            T::ONE,
-            MatMut::new(&mut dw[col..], out, cols, inp)?,
-            work,
-        )?;
+        if skip != Some(p) {
+            let xm = MatRef::row_major(&x[..n * cols], n, cols)?;
+            gemm(
+                T::ONE,
+                dym.t(),
+                xm,
+                T::ONE,
+                MatMut::new(&mut dw[col..], out, cols, inp)?,
+                work,
+            )?;
+        }
         if let Some(Some(d)) = dx.get_mut(p) {
             let wm = MatRef::new(&w[col..], out, cols, inp, 1)?;
             let beta = if accumulate { T::ONE } else { T::ZERO };

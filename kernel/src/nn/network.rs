@@ -205,6 +205,8 @@ pub enum Mode {
 #[derive(Clone, Debug, Default)]
 pub struct Tape<T> {
     n: usize,
+    /// Block width `C` of the last forward pass.
+    width: usize,
     threads: usize,
     mode: Option<Mode>,
     blocks: Vec<BlockTape<T>>,
@@ -220,6 +222,7 @@ impl<T: NnFloat> Tape<T> {
     pub fn new() -> Self {
         Tape {
             n: 0,
+            width: 0,
             threads: 1,
             mode: None,
             blocks: Vec::new(),
@@ -246,9 +249,26 @@ impl<T: NnFloat> Tape<T> {
         let per_block = 3 * n * c + k * c + 2 * n * c + 4 * n * c + n * h;
         cfg.n_blocks * per_block
             + n * c
-            + (n * c + k * c + 2 * n * c + 4 * n * c + 2 * n * c + 2 * n * hmax)
+            + (n * c + k * c + k * hmax + 2 * n * c + 4 * n * c + 2 * n * c + 2 * n * hmax)
             + crate::dense::gemm_req()
             + 2 * n * c
+    }
+
+    /// The last block's output `X` (`n × C`) of the last forward pass (the input of the
+    /// output layer).
+    pub fn hidden(&self) -> &[T] {
+        &self.x_final[..self.n * self.width()]
+    }
+
+    /// Where [`DiffusionNet::backward_hidden`] reads `∂X` (`n × C`, for the `n` of the last
+    /// forward pass).
+    pub fn hidden_grad_mut(&mut self) -> &mut [T] {
+        let len = self.n * self.width();
+        &mut self.dx[0][..len]
+    }
+
+    fn width(&self) -> usize {
+        self.width
     }
 
     fn prepare(&mut self, cfg: &NetConfig, n: usize, k: usize) {
@@ -268,6 +288,7 @@ impl<T: NnFloat> Tape<T> {
             }
         }
         self.n = n;
+        self.width = c;
     }
 }
 
@@ -359,18 +380,60 @@ impl<T: NnFloat> DiffusionNet<T> {
     ) -> Result<()> {
         let cfg = &self.config;
         let (n, c) = (s.n, cfg.width);
-        if input.len() != n * cfg.c_in {
-            return Err(Error::ShapeMismatch {
-                what: "network input (n × c_in)",
-                expected: n * cfg.c_in,
-                got: input.len(),
-            });
-        }
         if out.len() != n * cfg.c_out {
             return Err(Error::ShapeMismatch {
                 what: "network output (n × c_out)",
                 expected: n * cfg.c_out,
                 got: out.len(),
+            });
+        }
+        self.forward_hidden(s, input, mode, tape)?;
+        let (w, b) = self.output_layer();
+        linear::forward(
+            &[(&tape.x_final[..], c)],
+            n,
+            w,
+            Some(b),
+            cfg.c_out,
+            c,
+            out,
+            &mut tape.scratch.work,
+        )?;
+        if !out.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFiniteResult {
+                what: "network output",
+            });
+        }
+        Ok(())
+    }
+
+    /// The output layer `last_lin`: its weight (`c_out × C`, row-major) and bias (`c_out`).
+    pub fn output_layer(&self) -> (&[T], &[T]) {
+        let (c, o, l) = (self.config.width, self.config.c_out, self.layout.last);
+        (
+            &self.params[l..l + o * c],
+            &self.params[l + o * c..l + o * c + o],
+        )
+    }
+
+    /// [`forward`](Self::forward) without the output layer: the last block's output
+    /// (`n × C`, see [`Tape::hidden`]) is left in `tape`. A caller that only needs a linear
+    /// function of the output (`P F` for a fixed `P`, as the map layers' projections) can
+    /// apply the output layer to `P X` instead, which is much smaller.
+    pub fn forward_hidden(
+        &self,
+        s: &ShapeInput<T>,
+        input: &[T],
+        mode: Mode,
+        tape: &mut Tape<T>,
+    ) -> Result<()> {
+        let cfg = &self.config;
+        let (n, c) = (s.n, cfg.width);
+        if input.len() != n * cfg.c_in {
+            return Err(Error::ShapeMismatch {
+                what: "network input (n × c_in)",
+                expected: n * cfg.c_in,
+                got: input.len(),
             });
         }
         let train = matches!(mode, Mode::Train { .. }) && cfg.dropout > 0.0;
@@ -426,23 +489,9 @@ impl<T: NnFloat> DiffusionNet<T> {
                 out_buf,
             )?;
         }
-        let (w, b) = (
-            &p[lay.last..lay.last + cfg.c_out * c],
-            &p[lay.last + cfg.c_out * c..lay.last + cfg.c_out * c + cfg.c_out],
-        );
-        linear::forward(
-            &[(&tape.x_final[..], c)],
-            n,
-            w,
-            Some(b),
-            cfg.c_out,
-            c,
-            out,
-            &mut tape.scratch.work,
-        )?;
-        if !out.iter().all(|v| v.is_finite()) {
+        if !tape.x_final[..n * c].iter().all(|v| v.is_finite()) {
             return Err(Error::NonFiniteResult {
-                what: "network output",
+                what: "network features",
             });
         }
         Ok(())
@@ -462,7 +511,7 @@ impl<T: NnFloat> DiffusionNet<T> {
     ) -> Result<()> {
         let cfg = &self.config;
         let (n, c) = (s.n, cfg.width);
-        let mode = tape.mode.ok_or(Error::InvalidParameter {
+        tape.mode.ok_or(Error::InvalidParameter {
             what: "backward called before forward",
         })?;
         if tape.n != n || dout.len() != n * cfg.c_out || input.len() != n * cfg.c_in {
@@ -479,29 +528,63 @@ impl<T: NnFloat> DiffusionNet<T> {
                 got: grads.len(),
             });
         }
+        let p = &self.params;
+        let lay = &self.layout;
+        let wl = cfg.c_out * c;
+        let w = &p[lay.last..lay.last + wl];
+        let (dw, db) = grads[lay.last..lay.last + wl + cfg.c_out].split_at_mut(wl);
+        linear::backward(
+            &[(&tape.x_final[..], c)],
+            n,
+            w,
+            cfg.c_out,
+            c,
+            dout,
+            dw,
+            db,
+            &mut [Some(&mut tape.dx[0][..])],
+            false,
+            &mut tape.scratch.work,
+        )?;
+        self.backward_hidden(s, input, tape, grads, dinput)
+    }
+
+    /// The backward pass of [`forward_hidden`](Self::forward_hidden): from `∂X` of the
+    /// last block's output, which the caller has written into
+    /// [`Tape::hidden_grad_mut`], accumulates the gradients of every parameter but the
+    /// output layer's into `grads` and, if given, writes `∂input` into `dinput`.
+    pub fn backward_hidden(
+        &self,
+        s: &ShapeInput<T>,
+        input: &[T],
+        tape: &mut Tape<T>,
+        grads: &mut [T],
+        dinput: Option<&mut [T]>,
+    ) -> Result<()> {
+        let cfg = &self.config;
+        let (n, c) = (s.n, cfg.width);
+        let mode = tape.mode.ok_or(Error::InvalidParameter {
+            what: "backward called before forward",
+        })?;
+        if tape.n != n || input.len() != n * cfg.c_in {
+            return Err(Error::ShapeMismatch {
+                what: "backward operands",
+                expected: n * cfg.c_in,
+                got: input.len(),
+            });
+        }
+        if grads.len() != self.layout.total {
+            return Err(Error::ShapeMismatch {
+                what: "gradient vector",
+                expected: self.layout.total,
+                got: grads.len(),
+            });
+        }
         let train = matches!(mode, Mode::Train { .. }) && cfg.dropout > 0.0;
         let p = &self.params;
         let lay = &self.layout;
         let [dx0, dx1] = &mut tape.dx;
         let (mut cur, mut nxt) = (dx0, dx1);
-        {
-            let wl = cfg.c_out * c;
-            let w = &p[lay.last..lay.last + wl];
-            let (dw, db) = grads[lay.last..lay.last + wl + cfg.c_out].split_at_mut(wl);
-            linear::backward(
-                &[(&tape.x_final[..], c)],
-                n,
-                w,
-                cfg.c_out,
-                c,
-                dout,
-                dw,
-                db,
-                &mut [Some(&mut cur[..])],
-                false,
-                &mut tape.scratch.work,
-            )?;
-        }
         for bi in (0..cfg.n_blocks).rev() {
             block::backward(
                 s,
