@@ -5,6 +5,11 @@
 //! With the `parallel` feature the two shapes' forward and backward passes run on two
 //! threads (they share only the read-only weights; each has its own tape and gradient
 //! buffer, summed before the update). All buffers are reused across steps.
+//!
+//! The networks run without their output layer `F = X Wᵀ + 1 bᵀ`: the map layers read the
+//! features only through the projections `Pᵀ F` (`P = [M Φ | Re Sᵀ | Im Sᵀ]`), which equal
+//! `(Pᵀ X) Wᵀ + (Pᵀ 1) bᵀ`, so the step projects `X` and applies the output layer to the
+//! small projected matrix (and likewise backward), in f64.
 
 use alloc::vec;
 use alloc::vec::Vec;

@@ -7,7 +7,12 @@
 //!
 //! ZoomOut ([`zoomout`]) alternates, for `k = k_init, k_init + step, …, k_final`:
 //! `C₂₁ = Φ₁[:, :k]ᵀ M₁ Φ₂[T₁₂, :k]` (the pull-back of the target basis through the current
-//! map, projected on the source basis), then `T₁₂(x) = argmin_j ‖Φ₂[j, :k] − Φ₁[x, :k] C₂₁‖`.
+//! map, projected on the source basis), then the map of `C = C₂₁ᵀ` the same way as above:
+//! `T₁₂(x) = argmin_j ‖Φ₁[x, :k] − (Φ₂[:, :k] C₂₁ᵀ)[j]‖`. This is pyFM's `zoomout_refine`
+//! (its default conversion `FM_to_p2p(use_adj=False)`, with the area matrix) with the two
+//! shapes' roles exchanged so that it returns `T₁₂`; the other conversion,
+//! `argmin_j ‖Φ₂[j] − (Φ₁ C₂₁)[x]‖`, refines far worse (FAUST_r pair 080 → 081 from the
+//! unrefined DUO-FM map: 1.95 → 1.22 this way, → 2.29 that way).
 //! Its nearest neighbours are found by blocked `f32` products
 //! (`‖q − p‖² = ‖p‖² − 2 q·p + ‖q‖²`), which in 30–100 dimensions beat a tree.
 
@@ -164,21 +169,20 @@ pub fn zoomout(
                 }
             }
         }
-        // Queries Φ1[x, :k] C21, points Φ2[:, :k].
+        // Queries Φ1[x, :k], points Φ2[:, :k] C21ᵀ.
         let mut q = vec![0.0f32; n1 * k];
         for x in 0..n1 {
-            for b in 0..k {
-                let mut s = 0.0;
-                for a in 0..k {
-                    s += phi1[x * ld1 + a] * c21[a * k + b];
-                }
-                q[x * k + b] = s as f32;
+            for a in 0..k {
+                q[x * k + a] = phi1[x * ld1 + a] as f32;
             }
         }
         let mut pts = vec![0.0f32; n2 * k];
         for j in 0..n2 {
-            for b in 0..k {
-                pts[j * k + b] = phi2[j * ld2 + b] as f32;
+            let r2 = &phi2[j * ld2..j * ld2 + k];
+            for a in 0..k {
+                let row = &c21[a * k..(a + 1) * k];
+                let s: f64 = r2.iter().zip(row).map(|(&p, &c)| p * c).sum();
+                pts[j * k + a] = s as f32;
             }
         }
         let t = nearest_rows(&q, &pts, k)?;

@@ -9,6 +9,11 @@
 //! ```
 //! Dropout (probability `p`, scaling kept units by `1/(1−p)` as PyTorch does) sits before
 //! every MLP linear layer but the first, and only in training mode.
+//!
+//! The backward pass never forms the first MLP layer's gradient with respect to `x_d` on
+//! the vertices: `x_d = Φ K` with `K = e^{−λt} ⊙ x_s`, and the diffusion's backward only
+//! needs `Φᵀ ∂x_d`, so that layer's share is taken in the spectral basis (`T = Φᵀ ∂z`,
+//! `∂W_d = Tᵀ K`, `Φᵀ ∂x_d ∋ T W_d`): one product over all vertices fewer per block.
 
 use alloc::vec;
 use alloc::vec::Vec;
