@@ -40,6 +40,11 @@ fn faust(name: &str) -> Option<ShapeData> {
     Some(precompute(&m, 128, 20).unwrap())
 }
 
+/// The FAUST_r test pair tr_reg_080 → tr_reg_081 (`None` when the data is missing).
+fn faust_pair() -> Option<(ShapeData, ShapeData)> {
+    Some((faust("tr_reg_080")?, faust("tr_reg_081")?))
+}
+
 fn randv(rng: &mut Rng, n: usize, scale: f64) -> Vec<f64> {
     (0..n).map(|_| rng.uniform_in(-scale, scale)).collect()
 }
@@ -90,10 +95,7 @@ fn input_of(s: &ShapeData) -> ShapeInput<f64> {
 
 #[test]
 fn layers_blocks_network_and_loss_match_finite_differences() {
-    let Some(sa) = faust("tr_reg_080") else {
-        return;
-    };
-    let Some(sb) = faust("tr_reg_081") else {
+    let Some((sa, sb)) = faust_pair() else {
         return;
     };
     let mut rng = Rng::new(42);
@@ -123,6 +125,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
         let (mut dw, mut db, mut dx) = (vec![0.0; out * inp], vec![0.0; out], vec![0.0; n * inp]);
         linear::backward(
             &[(&x, inp)],
+            None,
             n,
             &w,
             out,
@@ -421,10 +424,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
 /// forward to the features, `pair_loss` with its feature gradient, network backward.
 #[test]
 fn training_step_gradient_is_the_composed_gradient() {
-    let Some(sa) = faust("tr_reg_080") else {
-        return;
-    };
-    let Some(sb) = faust("tr_reg_081") else {
+    let Some((sa, sb)) = faust_pair() else {
         return;
     };
     let p = FmapParams::default();

@@ -249,6 +249,7 @@ pub fn backward<T: NnFloat>(
             let parts = [(&tape.dropped[l - 1][..], i)];
             linear::backward(
                 &parts,
+                None,
                 n,
                 w,
                 o,
@@ -274,7 +275,7 @@ pub fn backward<T: NnFloat>(
             // neither `∂z W_d` (n × C) nor `∂zᵀ x_d` is formed (one n-row product
             // fewer than the plain backward, the same result up to rounding).
             let parts = [(&tape.x[..], c), (&tape.xd[..], c), (&tape.g[..], c)];
-            linear::backward_skipping(
+            linear::backward(
                 &parts,
                 Some(1),
                 n,

@@ -65,31 +65,12 @@ pub fn forward<T: NnFloat>(
 
 /// Backward: accumulates `dw += dyᵀ x` and `db += Σ dy`, and, for each part `p` with a
 /// `dx[p]`, writes (`accumulate = false`) or adds `dx_p = dy · W_p`.
+///
+/// With `skip = Some(p)` the `∂W` block of part `p` is left to the caller, which computes it
+/// from a cheaper, factored form of the part (DiffusionNet's block does so for the diffused
+/// features, in the spectral basis); that part's data is then not read (it may be empty).
 #[allow(clippy::too_many_arguments)]
 pub fn backward<T: NnFloat>(
-    parts: &[Part<'_, T>],
-    n: usize,
-    w: &[T],
-    out: usize,
-    inp: usize,
-    dy: &[T],
-    dw: &mut [T],
-    db: &mut [T],
-    dx: &mut [Option<&mut [T]>],
-    accumulate: bool,
-    work: &mut [T],
-) -> Result<()> {
-    backward_skipping(
-        parts, None, n, w, out, inp, dy, dw, db, dx, accumulate, work,
-    )
-}
-
-/// [`backward`] without the `∂W` block of part `skip` (when `Some`): the caller computes
-/// that block itself from a cheaper, factored form of the part (DiffusionNet's block does
-/// so for the diffused features, in the spectral basis). The part's data is not read then
-/// (it may be empty).
-#[allow(clippy::too_many_arguments)]
-pub fn backward_skipping<T: NnFloat>(
     parts: &[Part<'_, T>],
     skip: Option<usize>,
     n: usize,

@@ -511,21 +511,12 @@ impl<T: NnFloat> DiffusionNet<T> {
     ) -> Result<()> {
         let cfg = &self.config;
         let (n, c) = (s.n, cfg.width);
-        tape.mode.ok_or(Error::InvalidParameter {
-            what: "backward called before forward",
-        })?;
-        if tape.n != n || dout.len() != n * cfg.c_out || input.len() != n * cfg.c_in {
+        self.check_backward(s, input, tape, grads)?;
+        if dout.len() != n * cfg.c_out {
             return Err(Error::ShapeMismatch {
-                what: "backward operands",
+                what: "backward operands (∂ output, n × c_out)",
                 expected: n * cfg.c_out,
                 got: dout.len(),
-            });
-        }
-        if grads.len() != self.layout.total {
-            return Err(Error::ShapeMismatch {
-                what: "gradient vector",
-                expected: self.layout.total,
-                got: grads.len(),
             });
         }
         let p = &self.params;
@@ -535,6 +526,7 @@ impl<T: NnFloat> DiffusionNet<T> {
         let (dw, db) = grads[lay.last..lay.last + wl + cfg.c_out].split_at_mut(wl);
         linear::backward(
             &[(&tape.x_final[..], c)],
+            None,
             n,
             w,
             cfg.c_out,
@@ -547,6 +539,35 @@ impl<T: NnFloat> DiffusionNet<T> {
             &mut tape.scratch.work,
         )?;
         self.backward_hidden(s, input, tape, grads, dinput)
+    }
+
+    /// The mode of the tape's forward pass, after checking that a backward pass may run on
+    /// it with these operands.
+    fn check_backward(
+        &self,
+        s: &ShapeInput<T>,
+        input: &[T],
+        tape: &Tape<T>,
+        grads: &[T],
+    ) -> Result<Mode> {
+        let mode = tape.mode.ok_or(Error::InvalidParameter {
+            what: "backward called before forward",
+        })?;
+        if tape.n != s.n || input.len() != s.n * self.config.c_in {
+            return Err(Error::ShapeMismatch {
+                what: "backward operands (the forward pass's shape and input)",
+                expected: s.n * self.config.c_in,
+                got: input.len(),
+            });
+        }
+        if grads.len() != self.layout.total {
+            return Err(Error::ShapeMismatch {
+                what: "gradient vector",
+                expected: self.layout.total,
+                got: grads.len(),
+            });
+        }
+        Ok(mode)
     }
 
     /// The backward pass of [`forward_hidden`](Self::forward_hidden): from `∂X` of the
@@ -563,23 +584,7 @@ impl<T: NnFloat> DiffusionNet<T> {
     ) -> Result<()> {
         let cfg = &self.config;
         let (n, c) = (s.n, cfg.width);
-        let mode = tape.mode.ok_or(Error::InvalidParameter {
-            what: "backward called before forward",
-        })?;
-        if tape.n != n || input.len() != n * cfg.c_in {
-            return Err(Error::ShapeMismatch {
-                what: "backward operands",
-                expected: n * cfg.c_in,
-                got: input.len(),
-            });
-        }
-        if grads.len() != self.layout.total {
-            return Err(Error::ShapeMismatch {
-                what: "gradient vector",
-                expected: self.layout.total,
-                got: grads.len(),
-            });
-        }
+        let mode = self.check_backward(s, input, tape, grads)?;
         let train = matches!(mode, Mode::Train { .. }) && cfg.dropout > 0.0;
         let p = &self.params;
         let lay = &self.layout;
@@ -606,6 +611,7 @@ impl<T: NnFloat> DiffusionNet<T> {
         let mut dxs = [dinput];
         linear::backward(
             &[(input, cfg.c_in)],
+            None,
             n,
             w,
             c,
