@@ -216,6 +216,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             &mut dw,
             &mut dxd,
             c,
+            true,
             &mut dy,
             &mut dgxy,
             &mut vec![0.0; gradient_features::small_req(c)],

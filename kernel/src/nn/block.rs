@@ -324,8 +324,7 @@ pub fn backward<T: NnFloat>(
     for (d, &g) in dx[..n * c].iter_mut().zip(&dout[..n * c]) {
         *d += g;
     }
-    // Gradient features: ∂g gives the rest of ∂x_d.
-    scratch.dxd[..n * c].fill(T::ZERO);
+    // Gradient features: ∂g gives the rest of ∂x_d (written, not added).
     let wcat = &params[lay.a..lay.a + 2 * c * c];
     gradient_features::backward(
         s,
@@ -340,6 +339,7 @@ pub fn backward<T: NnFloat>(
         &mut grads[lay.a..lay.a + 2 * c * c],
         &mut scratch.dxd,
         c,
+        false,
         &mut scratch.dy,
         &mut scratch.dgxy,
         &mut scratch.cc,

@@ -114,7 +114,8 @@ pub fn forward<T: NnFloat>(
     Ok(())
 }
 
-/// Backward from `∂g` (stride `lddg`): accumulates `∂W_cat` and `∂x_d` (stride `lddx`).
+/// Backward from `∂g` (stride `lddg`): accumulates `∂W_cat`, and accumulates (`accumulate`)
+/// or writes `∂x_d` (stride `lddx`).
 /// `dy` (`4n × c`), `dgxy` (`2n × c`) and `cc` ([`small_req`]`(c)`) are scratch.
 #[allow(clippy::too_many_arguments)]
 pub fn backward<T: NnFloat>(
@@ -130,6 +131,7 @@ pub fn backward<T: NnFloat>(
     dwcat: &mut [T],
     dxd: &mut [T],
     lddx: usize,
+    accumulate: bool,
     dy: &mut [T],
     dgxy: &mut [T],
     cc: &mut [T],
@@ -206,9 +208,9 @@ pub fn backward<T: NnFloat>(
     }
     let (dgx, dgy) = dgxy[..2 * nc].split_at(nc);
     if s.grad_pattern_shared {
-        return spmm_add2(&s.grad_x_t, &s.grad_y_t, dgx, dgy, c, dxd, lddx);
+        return spmm_add2(&s.grad_x_t, &s.grad_y_t, dgx, dgy, c, dxd, lddx, accumulate);
     }
-    spmm(&s.grad_x_t, dgx, c, c, dxd, lddx, true)?;
+    spmm(&s.grad_x_t, dgx, c, c, dxd, lddx, accumulate)?;
     spmm(&s.grad_y_t, dgy, c, c, dxd, lddx, true)
 }
 

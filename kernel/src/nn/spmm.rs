@@ -28,10 +28,12 @@ multiversion! {
 }
 
 multiversion! {
-    /// Backward pair: `y += A xa + B xb` in one pass over the shared pattern (`a` and `b`
-    /// must satisfy [`same_pattern`]). `xa`, `xb` have stride `c`, `y` stride `ldy`.
+    /// Backward pair: `y += A xa + B xb` (`accumulate`) or `y = A xa + B xb` in one pass over
+    /// the shared pattern (`a` and `b` must satisfy [`same_pattern`]). `xa`, `xb` have
+    /// stride `c`, `y` stride `ldy`.
     pub fn spmm_add2<T: NnFloat>(
         a: &Csr<T>, b: &Csr<T>, xa: &[T], xb: &[T], c: usize, y: &mut [T], ldy: usize,
+        accumulate: bool,
     ) -> Result<()> => spmm_add2_impl
 }
 
@@ -145,6 +147,7 @@ fn spmm_add2_impl<T: NnFloat>(
     c: usize,
     y: &mut [T],
     ldy: usize,
+    accumulate: bool,
 ) -> Result<()> {
     if !same_pattern(a, b) {
         return Err(Error::InvalidParameter {
@@ -156,6 +159,9 @@ fn spmm_add2_impl<T: NnFloat>(
     let (ip, ix, da, db) = (a.indptr(), a.indices(), a.data(), b.data());
     for i in 0..a.nrows() {
         let yi = &mut y[i * ldy..i * ldy + c];
+        if !accumulate {
+            yi.fill(T::ZERO);
+        }
         for p in ip[i]..ip[i + 1] {
             let (va, vb, j) = (da[p], db[p], ix[p]);
             let (xj, zj) = (&xa[j * c..j * c + c], &xb[j * c..j * c + c]);
@@ -203,14 +209,20 @@ mod tests {
         spmm(&at, &x3, c, c, &mut want, c, true).unwrap();
         spmm(&bt, &z3, c, c, &mut want, c, true).unwrap();
         let mut got = vec![0.5; 4 * c];
-        spmm_add2(&at, &bt, &x3, &z3, c, &mut got, c).unwrap();
+        spmm_add2(&at, &bt, &x3, &z3, c, &mut got, c, true).unwrap();
         for i in 0..4 * c {
             assert!((got[i] - want[i]).abs() < 1e-14);
+        }
+        // Without accumulation the old contents (0.5) are gone.
+        let mut got = vec![0.5; 4 * c];
+        spmm_add2(&at, &bt, &x3, &z3, c, &mut got, c, false).unwrap();
+        for i in 0..4 * c {
+            assert!((got[i] - (want[i] - 0.5)).abs() < 1e-14);
         }
         // A different pattern is refused.
         let d = Csr::from_parts(3, 4, vec![0, 1, 3, 5], vec![0, 1, 3, 2, 3], vec![1.0; 5]).unwrap();
         assert!(!same_pattern(&a, &d));
         assert!(spmm_pair(&a, &d, &x, c, c, &mut ya, &mut yb, &mut ys).is_err());
-        assert!(spmm_add2(&a, &d, &x3, &z3, c, &mut ya, c).is_err());
+        assert!(spmm_add2(&a, &d, &x3, &z3, c, &mut ya, c, true).is_err());
     }
 }
