@@ -78,18 +78,18 @@ fn main() {
             .unwrap();
     });
     // Dense-product flops actually performed (multiply-adds × 2): per block the diffusion
-    // (2nkc), the gradient features' three-product complex GEMM (3nc²) and the MLP
+    // (2nkc), the gradient features' `Z = x_d W_catᵀ` (2nc²) and the MLP
     // (3c·c + c·c + c·c = 5nc²); first and last layers 2nc².
     let (c, k) = (128.0, 128.0);
     let fl = |n: usize| {
         let n = n as f64;
-        2.0 * (2.0 * n * c * c + 4.0 * (2.0 * n * k * c + 3.0 * n * c * c + 5.0 * n * c * c))
+        2.0 * (2.0 * n * c * c + 4.0 * (2.0 * n * k * c + 2.0 * n * c * c + 5.0 * n * c * c))
     };
-    // Backward: the diffusion's two products, the gradient features' ∂X (4nc²) and ∂W
-    // (3nc²), the MLP's ∂X and ∂W (2 × 5nc²); ∂W of first and last layers, ∂X of the last.
+    // Backward: the diffusion's two products, the gradient features' ∂W_cat and ∂Z W_cat
+    // (2nc² each), the MLP's ∂X and ∂W (2 × 5nc²); ∂W of first and last layers, ∂X of the last.
     let fl_back = |n: usize| {
         let n = n as f64;
-        2.0 * (3.0 * n * c * c + 4.0 * (2.0 * n * k * c + 7.0 * n * c * c + 10.0 * n * c * c))
+        2.0 * (3.0 * n * c * c + 4.0 * (2.0 * n * k * c + 4.0 * n * c * c + 10.0 * n * c * c))
     };
     println!(
         "eval forward (A)            {:8.1} ms   {:6.1} GFLOP/s",

@@ -181,46 +181,29 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
         let r = randv(&mut rng, n * c, 1.0);
         let s = &s;
         let run = move |th: &[f64]| {
-            let (mut gxy, mut y, mut g) =
-                (vec![0.0; 2 * n * c], vec![0.0; 4 * n * c], vec![0.0; n * c]);
+            let (mut gxy, mut b, mut g) =
+                (vec![0.0; 2 * n * c], vec![0.0; 2 * n * c], vec![0.0; n * c]);
             let mut wk = vec![0.0f64; duofm_kernel::dense::gemm_req()];
             let (w, x) = th.split_at(2 * c * c);
-            let mut cc = vec![0.0; gradient_features::small_req(c)];
-            gradient_features::forward(
-                s, w, x, c, c, &mut gxy, &mut y, &mut g, c, &mut cc, &mut wk,
-            )
-            .unwrap();
-            (gxy, y, g)
+            let mut z = vec![0.0; 2 * n * c];
+            gradient_features::forward(s, w, x, c, c, &mut gxy, &mut b, &mut g, c, &mut z, &mut wk)
+                .unwrap();
+            (gxy, b, g)
         };
         let rr = r.clone();
         let mut eval = |th: &[f64]| dot(&run(th).2, &rr);
         let mut th = wcat.clone();
         th.extend(&xd);
-        let (gxy0, y0, g0) = run(&th);
-        let (mut dw, mut dxd, mut dy, mut dgxy) = (
+        let (gxy0, b0, g0) = run(&th);
+        let (mut dw, mut dxd, mut dy, mut dz) = (
             vec![0.0; 2 * c * c],
             vec![0.0; n * c],
             vec![0.0; 4 * n * c],
             vec![0.0; 2 * n * c],
         );
         gradient_features::backward(
-            s,
-            &wcat,
-            &gxy0,
-            &y0,
-            &g0,
-            c,
-            &r,
-            c,
-            c,
-            &mut dw,
-            &mut dxd,
-            c,
-            true,
-            &mut dy,
-            &mut dgxy,
-            &mut vec![0.0; gradient_features::small_req(c)],
-            &mut work,
+            s, &wcat, &xd, c, &gxy0, &b0, &g0, c, &r, c, c, &mut dw, &mut dxd, c, true, &mut dy,
+            &mut dz, &mut work,
         )
         .unwrap();
         let mut gr = dw;

@@ -49,9 +49,9 @@ pub struct BlockTape<T> {
     pub xs: Vec<T>,
     /// `[∇_x x_d; ∇_y x_d]`, `2n × C`.
     pub gxy: Vec<T>,
-    /// The gradient features' complex product and input sum `[P₁; P₂; P₃; g_x + g_y]`,
-    /// `4n × C` (see [`gradient_features`]).
-    pub y: Vec<T>,
+    /// The gradient features' complex product `b = [b_re b_im]`, `n × 2C` (see
+    /// [`gradient_features`]).
+    pub b: Vec<T>,
     /// Outputs of the hidden MLP layers after bias, ReLU and dropout: the inputs of the
     /// following layers. The backward pass needs nothing else: an entry is non-zero
     /// exactly where the ReLU passed and dropout kept the unit (kept units are scaled by
@@ -72,12 +72,11 @@ pub struct Scratch<T> {
     pub dxd: Vec<T>,
     /// `∂g`, `n × C`.
     pub dg: Vec<T>,
-    /// `4n × C`.
+    /// `4n × C` (the gradient features' `Z` forward, their element-wise products
+    /// backward).
     pub dy: Vec<T>,
-    /// `3C²` (the gradient features' small products).
-    pub cc: Vec<T>,
-    /// `2n × C`.
-    pub dgxy: Vec<T>,
+    /// `n × 2C` (the gradient features' `∂Z`).
+    pub dz: Vec<T>,
     /// Two `n × max(H)` gradient buffers.
     pub dh: [Vec<T>; 2],
     /// GEMM packing buffer.
@@ -98,7 +97,7 @@ impl<T: NnFloat> BlockTape<T> {
         grow(&mut self.g, n * c);
         grow(&mut self.xs, k * c);
         grow(&mut self.gxy, 2 * n * c);
-        grow(&mut self.y, 4 * n * c);
+        grow(&mut self.b, 2 * n * c);
         if self.dropped.len() != hidden.len() {
             self.dropped = vec![Vec::new(); hidden.len()];
         }
@@ -118,8 +117,7 @@ impl<T: NnFloat> Scratch<T> {
         grow(&mut self.dxd, n * c);
         grow(&mut self.dg, n * c);
         grow(&mut self.dy, 4 * n * c);
-        grow(&mut self.dgxy, 2 * n * c);
-        grow(&mut self.cc, gradient_features::small_req(c));
+        grow(&mut self.dz, 2 * n * c);
         for d in &mut self.dh {
             grow(d, n * hmax.max(c));
         }
@@ -166,10 +164,10 @@ pub fn forward<T: NnFloat>(
         c,
         c,
         &mut tape.gxy,
-        &mut tape.y,
+        &mut tape.b,
         &mut tape.g,
         c,
-        &mut scratch.cc,
+        &mut scratch.dy,
         &mut scratch.work,
     )?;
     let nl = lay.mlp.len();
@@ -329,8 +327,10 @@ pub fn backward<T: NnFloat>(
     gradient_features::backward(
         s,
         wcat,
+        &tape.xd,
+        c,
         &tape.gxy,
-        &tape.y,
+        &tape.b,
         &tape.g,
         c,
         &scratch.dg,
@@ -341,8 +341,7 @@ pub fn backward<T: NnFloat>(
         c,
         false,
         &mut scratch.dy,
-        &mut scratch.dgxy,
-        &mut scratch.cc,
+        &mut scratch.dz,
         &mut scratch.work,
     )?;
     diffusion::backward(

@@ -246,7 +246,7 @@ impl<T: NnFloat> Tape<T> {
         let c = cfg.width;
         let h: usize = cfg.mlp_hidden.iter().sum();
         let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c).max(c);
-        let per_block = 3 * n * c + k * c + 2 * n * c + 4 * n * c + n * h;
+        let per_block = 3 * n * c + k * c + 2 * n * c + 2 * n * c + n * h;
         cfg.n_blocks * per_block
             + n * c
             + (n * c + k * c + k * hmax + 2 * n * c + 4 * n * c + 2 * n * c + 2 * n * hmax)

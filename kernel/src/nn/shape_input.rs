@@ -1,12 +1,16 @@
 //! One shape's precomputed operators, converted once to the network's scalar type: the
 //! `k` Laplacian eigenpairs (Φ, λ) with the lumped mass `M`, and the DiffusionNet gradient
-//! operators `∇_x`, `∇_y` with their transposes for the backward pass.
+//! operators `∇_x`, `∇_y` with their transposes for the backward pass. `∇_x` and `∇_y`
+//! always share one sparsity pattern (the operators of `duofm spectrum` do; others are
+//! padded with explicit zeros to the union of their patterns), so the network applies both
+//! in one pass over it ([`crate::nn::spmm`]).
 
 use alloc::vec::Vec;
 
 use crate::error::{Error, Result};
+use crate::nn::spmm::same_pattern;
 use crate::nn::NnFloat;
-use crate::sparse::Csr;
+use crate::sparse::{Csr, Triplets};
 
 /// The operators a DiffusionNet forward/backward pass reads.
 #[derive(Clone, Debug)]
@@ -29,9 +33,6 @@ pub struct ShapeInput<T> {
     pub grad_x_t: Csr<T>,
     /// `∇_yᵀ`.
     pub grad_y_t: Csr<T>,
-    /// Whether `∇_x` and `∇_y` have one sparsity pattern (as the operators of
-    /// `duofm spectrum` do), so both apply in one pass ([`crate::nn::spmm::spmm_pair`]).
-    pub grad_pattern_shared: bool,
 }
 
 impl<T: NnFloat> ShapeInput<T> {
@@ -77,8 +78,12 @@ impl<T: NnFloat> ShapeInput<T> {
             });
         }
         let conv = |v: &[f64]| v.iter().map(|&x| T::from_f64(x)).collect::<Vec<T>>();
-        let gx = grad_x.map(T::from_f64);
-        let gy = grad_y.map(T::from_f64);
+        let (gx, gy) = if same_pattern(grad_x, grad_y) {
+            (grad_x.map(T::from_f64), grad_y.map(T::from_f64))
+        } else {
+            let (ux, uy) = (on_union(grad_x, grad_y), on_union(grad_y, grad_x));
+            (ux.map(T::from_f64), uy.map(T::from_f64))
+        };
         // Finite f64 values beyond T's range (f32: 3.4e38) convert to infinity.
         let (evecs, mass) = (conv(evecs), conv(mass));
         if !(evecs.iter().chain(&mass).all(|v| v.is_finite())
@@ -91,10 +96,7 @@ impl<T: NnFloat> ShapeInput<T> {
             });
         }
         let (gxt, gyt) = (gx.adjoint(), gy.adjoint());
-        let grad_pattern_shared =
-            crate::nn::spmm::same_pattern(&gx, &gy) && crate::nn::spmm::same_pattern(&gxt, &gyt);
         Ok(ShapeInput {
-            grad_pattern_shared,
             n,
             k,
             evecs,
@@ -106,6 +108,22 @@ impl<T: NnFloat> ShapeInput<T> {
             grad_y: gy,
         })
     }
+}
+
+/// `a` on the union of the sparsity patterns of `a` and `b` (same shape), with explicit
+/// zeros where only `b` has entries.
+fn on_union(a: &Csr<f64>, b: &Csr<f64>) -> Csr<f64> {
+    let mut t = Triplets::with_capacity(a.nrows(), a.ncols(), a.nnz() + b.nnz());
+    for i in 0..a.nrows() {
+        let (ja, va) = a.row(i);
+        for (&j, &v) in ja.iter().zip(va) {
+            t.push(i, j, v);
+        }
+        for &j in b.row(i).0 {
+            t.push(i, j, 0.0);
+        }
+    }
+    t.into_csr()
 }
 
 #[cfg(test)]
@@ -130,5 +148,27 @@ mod tests {
         assert!(matches!(r, Err(Error::NonFiniteResult { .. })), "{r:?}");
         // f64 keeps them.
         assert!(ShapeInput::<f64>::from_f64(&big, &evals, &mass, &g, &id).is_ok());
+    }
+
+    /// Gradient operators with different patterns are padded to their union, values kept.
+    #[test]
+    fn gradient_patterns_are_unified() {
+        let gx = Csr::from_parts(2, 2, vec![0, 1, 2], vec![0, 1], vec![1.0, 2.0]).unwrap();
+        let gy = Csr::from_parts(2, 2, vec![0, 2, 2], vec![0, 1], vec![3.0, 4.0]).unwrap();
+        let (evecs, evals, mass) = ([1.0, 0.0, 0.0, 1.0], [0.0, 1.0], [0.5, 0.5]);
+        let s = ShapeInput::<f64>::from_f64(&evecs, &evals, &mass, &gx, &gy).unwrap();
+        assert!(same_pattern(&s.grad_x, &s.grad_y));
+        assert!(same_pattern(&s.grad_x_t, &s.grad_y_t));
+        assert_eq!(s.grad_x.nnz(), 3);
+        for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            assert_eq!(
+                s.grad_x.get(i, j).unwrap_or(0.0),
+                gx.get(i, j).unwrap_or(0.0)
+            );
+            assert_eq!(
+                s.grad_y.get(i, j).unwrap_or(0.0),
+                gy.get(i, j).unwrap_or(0.0)
+            );
+        }
     }
 }

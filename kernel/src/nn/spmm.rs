@@ -1,8 +1,10 @@
 //! Sparse × dense products `Y (+)= A X` for a CSR matrix `A` and row-major `X` (`n × c`),
 //! used for the gradient operators (`∇_x x_d`, `∇_y x_d`) and their transposes in the
 //! backward pass. Each output row is a sum of scaled input rows, a loop the compiler
-//! vectorises over the `c` channels. [`spmm_pair`] and [`spmm_add2`] apply two matrices
-//! with one sparsity pattern (`∇_x` and `∇_y` share theirs) in one pass over it.
+//! vectorises over the `c` channels. [`spmm_pair`], [`spmm_complex`] and [`spmm_add2`]
+//! apply two matrices with one sparsity pattern (`∇_x` and `∇_y` share theirs) in one pass
+//! over it; [`spmm_complex`] treats them as the real and imaginary parts of one complex
+//! matrix.
 
 use crate::error::{Error, Result};
 use crate::multiversion::multiversion;
@@ -18,13 +20,22 @@ multiversion! {
 }
 
 multiversion! {
-    /// Forward pair: `ya = A x`, `yb = B x` and `ys = ya + yb` in one pass over the shared
-    /// pattern (`a` and `b` must satisfy [`same_pattern`]). `x` has stride `ldx`, the three
-    /// outputs stride `c`.
+    /// Forward pair: `ya = A x` and `yb = B x` in one pass over the shared pattern (`a` and
+    /// `b` must satisfy [`same_pattern`]). `x` has stride `ldx`, the outputs stride `c`.
     pub fn spmm_pair<T: NnFloat>(
-        a: &Csr<T>, b: &Csr<T>, x: &[T], ldx: usize, c: usize,
-        ya: &mut [T], yb: &mut [T], ys: &mut [T],
+        a: &Csr<T>, b: &Csr<T>, x: &[T], ldx: usize, c: usize, ya: &mut [T], yb: &mut [T],
     ) -> Result<()> => spmm_pair_impl
+}
+
+multiversion! {
+    /// Complex product `y = (A + i σB) z` with `σ = −1` if `conj` (`Aᵀ − i Bᵀ` is the
+    /// adjoint of `A + i B` when `a`, `b` are the transposes), else `+1`. Rows of `z`
+    /// (`a.ncols()` of them) and of `y` (`a.nrows()`) hold `c` real parts followed by `c`
+    /// imaginary parts (stride `2c`): `y_re = A z_re − σB z_im`, `y_im = σB z_re + A z_im`.
+    /// `a` and `b` must satisfy [`same_pattern`].
+    pub fn spmm_complex<T: NnFloat>(
+        a: &Csr<T>, b: &Csr<T>, conj: bool, z: &[T], c: usize, y: &mut [T],
+    ) -> Result<()> => spmm_complex_impl
 }
 
 multiversion! {
@@ -105,7 +116,6 @@ fn spmm_pair_impl<T: NnFloat>(
     c: usize,
     ya: &mut [T],
     yb: &mut [T],
-    ys: &mut [T],
 ) -> Result<()> {
     if !same_pattern(a, b) {
         return Err(Error::InvalidParameter {
@@ -114,7 +124,6 @@ fn spmm_pair_impl<T: NnFloat>(
     }
     check_operands(a, x, ldx, c, ya, c)?;
     check_operands(a, x, ldx, c, yb, c)?;
-    check_operands(a, x, ldx, c, ys, c)?;
     let (ip, ix, da, db) = (a.indptr(), a.indices(), a.data(), b.data());
     for i in 0..a.nrows() {
         let r = i * c..i * c + c;
@@ -129,8 +138,40 @@ fn spmm_pair_impl<T: NnFloat>(
                 *ob += vb * s;
             }
         }
-        for ((o, &u), &v) in ys[r].iter_mut().zip(&*ra).zip(&*rb) {
-            *o = u + v;
+    }
+    Ok(())
+}
+
+/// The body of [`spmm_complex`].
+#[inline(always)]
+fn spmm_complex_impl<T: NnFloat>(
+    a: &Csr<T>,
+    b: &Csr<T>,
+    conj: bool,
+    z: &[T],
+    c: usize,
+    y: &mut [T],
+) -> Result<()> {
+    if !same_pattern(a, b) {
+        return Err(Error::InvalidParameter {
+            what: "spmm_complex: the two matrices differ in sparsity pattern",
+        });
+    }
+    let w = 2 * c;
+    check_operands(a, z, w, w, y, w)?;
+    let sign = if conj { -T::ONE } else { T::ONE };
+    let (ip, ix, da, db) = (a.indptr(), a.indices(), a.data(), b.data());
+    for i in 0..a.nrows() {
+        let (yr, yi) = y[i * w..i * w + w].split_at_mut(c);
+        yr.fill(T::ZERO);
+        yi.fill(T::ZERO);
+        for p in ip[i]..ip[i + 1] {
+            let (va, vb, j) = (da[p], sign * db[p], ix[p]);
+            let (zr, zi) = z[j * w..j * w + w].split_at(c);
+            for (((or, oi), &sr), &si) in yr.iter_mut().zip(yi.iter_mut()).zip(zr).zip(zi) {
+                *or += va * sr - vb * si;
+                *oi += vb * sr + va * si;
+            }
         }
     }
     Ok(())
@@ -193,14 +234,38 @@ mod tests {
         let (mut ra, mut rb) = (vec![0.0; 3 * c], vec![0.0; 3 * c]);
         spmm(&a, &x, c, c, &mut ra, c, false).unwrap();
         spmm(&b, &x, c, c, &mut rb, c, false).unwrap();
-        let (mut ya, mut yb, mut ys) = (vec![9.0; 3 * c], vec![9.0; 3 * c], vec![9.0; 3 * c]);
-        assert!(spmm_pair(&a, &b, &x, c, c, &mut ya, &mut yb, &mut [0.0; 2]).is_err());
-        spmm_pair(&a, &b, &x, c, c, &mut ya, &mut yb, &mut ys).unwrap();
+        let (mut ya, mut yb) = (vec![9.0; 3 * c], vec![9.0; 3 * c]);
+        assert!(spmm_pair(&a, &b, &x, c, c, &mut ya, &mut [0.0; 2]).is_err());
+        spmm_pair(&a, &b, &x, c, c, &mut ya, &mut yb).unwrap();
         assert_eq!(ya, ra);
         assert_eq!(yb, rb);
-        for i in 0..3 * c {
-            assert_eq!(ys[i], ra[i] + rb[i]);
+        // (A ± iB) z with z = x + i z' (rows of 2c), against four real products.
+        let zc: Vec<f64> = (0..4)
+            .flat_map(|j| {
+                x[j * c..j * c + c]
+                    .iter()
+                    .chain(&z[j * c..j * c + c])
+                    .copied()
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let (mut az, mut bz) = (vec![0.0; 3 * c], vec![0.0; 3 * c]);
+        spmm(&a, &z, c, c, &mut az, c, false).unwrap();
+        spmm(&b, &z, c, c, &mut bz, c, false).unwrap();
+        for conj in [false, true] {
+            let sg = if conj { -1.0 } else { 1.0 };
+            let mut y = vec![9.0; 6 * c];
+            spmm_complex(&a, &b, conj, &zc, c, &mut y).unwrap();
+            for i in 0..3 {
+                for ch in 0..c {
+                    let k = i * c + ch;
+                    let (re, im) = (ra[k] - sg * bz[k], sg * rb[k] + az[k]);
+                    assert!((y[2 * i * c + ch] - re).abs() < 1e-14, "conj {conj}");
+                    assert!((y[2 * i * c + c + ch] - im).abs() < 1e-14, "conj {conj}");
+                }
+            }
         }
+        assert!(spmm_complex(&a, &b, false, &zc, c, &mut [0.0; 5]).is_err());
         // y += A x + B z against two accumulating products (4 × 3 outputs: the transposes).
         let (at, bt) = (a.adjoint(), b.adjoint());
         let x3: Vec<f64> = x[..3 * c].to_vec();
@@ -222,7 +287,8 @@ mod tests {
         // A different pattern is refused.
         let d = Csr::from_parts(3, 4, vec![0, 1, 3, 5], vec![0, 1, 3, 2, 3], vec![1.0; 5]).unwrap();
         assert!(!same_pattern(&a, &d));
-        assert!(spmm_pair(&a, &d, &x, c, c, &mut ya, &mut yb, &mut ys).is_err());
+        assert!(spmm_pair(&a, &d, &x, c, c, &mut ya, &mut yb).is_err());
+        assert!(spmm_complex(&a, &d, false, &zc, c, &mut vec![0.0; 6 * c]).is_err());
         assert!(spmm_add2(&a, &d, &x3, &z3, c, &mut ya, c, true).is_err());
     }
 }
