@@ -64,6 +64,23 @@ fn main() {
         ("gradfeat 2n×128·128×256ᵀ", 10000, 128, 256, true, false),
         ("spectral 128×n·n×128 (Φᵀ)", 128, 5000, 128, false, true),
         ("dW      128×n·n×384 (dYᵀX)", 128, 5000, 384, false, true),
+        (
+            "Z       n×128·128×256ᵀ (x_d W_catᵀ)",
+            5000,
+            128,
+            256,
+            true,
+            false,
+        ),
+        ("dWcat   256×n·n×128 (∂Zᵀ x_d)", 256, 5000, 128, false, true),
+        (
+            "dZW     n×256·256×128 (∂Z W_cat)",
+            5000,
+            256,
+            128,
+            true,
+            true,
+        ),
     ]);
     time_kernels::<f64>(&[
         ("ritz    128×260·260×n (S V)", 128, 260, 5000, true, true),

@@ -166,7 +166,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
         let mut ks = vec![0.0; s.k * c];
         let (mut dt, mut dx, mut nc) = (vec![0.0; c], vec![0.0; n * c], vec![0.0; n * c]);
         diffusion::backward(
-            s, &t, &xs0, c, &r, c, &mut dt, &mut dx, c, &mut ks, false, &mut nc, &mut work,
+            s, &t, &xs0, c, &r, c, &mut dt, &mut dx, c, &mut ks, &mut nc, &mut work,
         )
         .unwrap();
         let mut g = dt;
@@ -199,7 +199,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             vec![0.0; 2 * c * c],
             vec![0.0; n * c],
             vec![0.0; 4 * n * c],
-            vec![0.0; 2 * n * c],
+            vec![0.0; 3 * n * c],
         );
         gradient_features::backward(
             s, &wcat, &xd, c, &gxy0, &b0, &g0, c, &r, c, c, &mut dw, &mut dxd, c, true, &mut dy,

@@ -68,15 +68,18 @@ pub struct Scratch<T> {
     pub ks: Vec<T>,
     /// `k × max(H, C)` (the first MLP layer's gradient in the spectral basis).
     pub ko: Vec<T>,
-    /// `∂x_d`, `n × C`.
-    pub dxd: Vec<T>,
+    /// `k × C`: the diffused coefficients `K = e^{−λt} ⊙ x_s` (`x_d = Φ K`).
+    pub kd: Vec<T>,
+    /// `k × 3C`: `Φᵀ [r ∂Z]` (see `dxz`).
+    pub kz: Vec<T>,
     /// `∂g`, `n × C`.
     pub dg: Vec<T>,
     /// `4n × C` (the gradient features' `Z` forward, their element-wise products
     /// backward).
     pub dy: Vec<T>,
-    /// `n × 2C` (the gradient features' `∂Z`).
-    pub dz: Vec<T>,
+    /// `n × 3C`: rows `[r ∂Z_re ∂Z_im]`, the gradient features' sparse share `r` of
+    /// `∂x_d` and their `∂Z`.
+    pub dxz: Vec<T>,
     /// Two `n × max(H)` gradient buffers.
     pub dh: [Vec<T>; 2],
     /// GEMM packing buffer.
@@ -114,10 +117,11 @@ impl<T: NnFloat> Scratch<T> {
         grow(&mut self.nc, n * c);
         grow(&mut self.ks, k * c);
         grow(&mut self.ko, k * hmax.max(c));
-        grow(&mut self.dxd, n * c);
+        grow(&mut self.kd, k * c);
+        grow(&mut self.kz, 3 * k * c);
         grow(&mut self.dg, n * c);
         grow(&mut self.dy, 4 * n * c);
-        grow(&mut self.dz, 2 * n * c);
+        grow(&mut self.dxz, 3 * n * c);
         for d in &mut self.dh {
             grow(d, n * hmax.max(c));
         }
@@ -298,7 +302,7 @@ pub fn backward<T: NnFloat>(
                 MatMut::row_major(t, k, o)?,
                 &mut scratch.work,
             )?;
-            let kd = &mut scratch.ks[..k * c];
+            let kd = &mut scratch.kd[..k * c];
             diffusion::decayed(s, times, &tape.xs, c, kd);
             gemm(
                 T::ONE,
@@ -313,7 +317,7 @@ pub fn backward<T: NnFloat>(
                 MatRef::row_major(t, k, o)?,
                 MatRef::new(&w[c..], o, c, i, 1)?,
                 T::ZERO,
-                MatMut::row_major(kd, k, c)?,
+                MatMut::row_major(&mut scratch.ks[..k * c], k, c)?,
                 &mut scratch.work,
             )?;
         }
@@ -322,13 +326,10 @@ pub fn backward<T: NnFloat>(
     for (d, &g) in dx[..n * c].iter_mut().zip(&dout[..n * c]) {
         *d += g;
     }
-    // Gradient features: ∂g gives the rest of ∂x_d (written, not added).
-    let wcat = &params[lay.a..lay.a + 2 * c * c];
-    gradient_features::backward(
+    // Gradient features: their sparse share `r` of ∂x_d and ∂Z, side by side.
+    let c3 = 3 * c;
+    gradient_features::backward_sparse(
         s,
-        wcat,
-        &tape.xd,
-        c,
         &tape.gxy,
         &tape.b,
         &tape.g,
@@ -336,26 +337,56 @@ pub fn backward<T: NnFloat>(
         &scratch.dg,
         c,
         c,
-        &mut grads[lay.a..lay.a + 2 * c * c],
-        &mut scratch.dxd,
-        c,
-        false,
+        &mut scratch.dxz[..n * c3],
+        c3,
         &mut scratch.dy,
-        &mut scratch.dz,
+    )?;
+    // With x_d = Φ K, the rest of the gradient features' backward is taken in the spectral
+    // basis: [R P] = Φᵀ [r ∂Z] (k × 3C), then ∂S += R + P W_cat and ∂W_cat += Pᵀ K — in
+    // place of ∂Zᵀ x_d and ∂Z W_cat over all vertices (two n-row products fewer).
+    let k = s.k;
+    let kz = &mut scratch.kz[..k * c3];
+    gemm(
+        T::ONE,
+        MatRef::row_major(&s.evecs, n, k)?.t(),
+        MatRef::row_major(&scratch.dxz[..n * c3], n, c3)?,
+        T::ZERO,
+        MatMut::row_major(kz, k, c3)?,
         &mut scratch.work,
     )?;
-    diffusion::backward(
+    let ds = &mut scratch.ks[..k * c];
+    for (drow, zrow) in ds.chunks_exact_mut(c).zip(kz.chunks_exact(c3)) {
+        for (d, &z) in drow.iter_mut().zip(&zrow[..c]) {
+            *d += z;
+        }
+    }
+    let pm = MatRef::new(&kz[c..], k, 2 * c, c3, 1)?;
+    let wcat = &params[lay.a..lay.a + 2 * c * c];
+    gemm(
+        T::ONE,
+        pm,
+        MatRef::row_major(wcat, 2 * c, c)?,
+        T::ONE,
+        MatMut::row_major(&mut *ds, k, c)?,
+        &mut scratch.work,
+    )?;
+    gemm(
+        T::ONE,
+        pm.t(),
+        MatRef::row_major(&scratch.kd[..k * c], k, c)?,
+        T::ONE,
+        MatMut::row_major(&mut grads[lay.a..lay.a + 2 * c * c], 2 * c, c)?,
+        &mut scratch.work,
+    )?;
+    diffusion::backward_spectral(
         s,
         times,
         &tape.xs,
         c,
-        &scratch.dxd,
-        c,
+        ds,
         &mut grads[lay.time..lay.time + c],
         dx,
         c,
-        &mut scratch.ks,
-        true,
         &mut scratch.nc,
         &mut scratch.work,
     )

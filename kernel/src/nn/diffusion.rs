@@ -7,8 +7,8 @@
 //! x_d  = Φ (e^{−λ t} ⊙ x_s)              (n × C)
 //! ```
 //! Backward, from `∂x_d`: `∂S = Φᵀ ∂x_d`, `∂t_c = −Σ_k λ_k e^{−λ_k t_c} x_s[k,c] ∂S[k,c]`,
-//! `∂x = M Φ (e^{−λ t} ⊙ ∂S)`. A share of `∂S` may come in already projected (see
-//! [`backward`]).
+//! `∂x = M Φ (e^{−λ t} ⊙ ∂S)`. A caller that has `∂x_d` in the spectral basis starts from
+//! `∂S` ([`backward_spectral`]).
 
 use crate::dense::{gemm, MatMut, MatRef};
 use crate::error::Result;
@@ -84,10 +84,7 @@ pub fn decayed<T: NnFloat>(s: &ShapeInput<T>, times: &[T], xs: &[T], c: usize, o
 }
 
 /// Backward. Accumulates `∂t` into `dtimes` and `∂x` into `dx` (stride `lddx`).
-/// `ks` (`k × c`) and `nc` (`n × c`) are scratch. With `extra`, `ks` holds on entry a
-/// part of `∂S = Φᵀ ∂x_d` that the caller computed in the spectral basis, and `dxd` the
-/// rest of `∂x_d` (DiffusionNet's block passes the first MLP layer's share this way, so
-/// that share is never formed on the vertices).
+/// `ks` (`k × c`) and `nc` (`n × c`) are scratch.
 #[allow(clippy::too_many_arguments)]
 pub fn backward<T: NnFloat>(
     s: &ShapeInput<T>,
@@ -100,35 +97,55 @@ pub fn backward<T: NnFloat>(
     dx: &mut [T],
     lddx: usize,
     ks: &mut [T],
-    extra: bool,
+    nc: &mut [T],
+    work: &mut [T],
+) -> Result<()> {
+    let (n, k) = (s.n, s.k);
+    gemm(
+        T::ONE,
+        MatRef::row_major(&s.evecs, n, k)?.t(),
+        MatRef::new(dxd, n, c, lddxd, 1)?,
+        T::ZERO,
+        MatMut::row_major(&mut ks[..k * c], k, c)?,
+        work,
+    )?;
+    backward_spectral(s, times, xs, c, ks, dtimes, dx, lddx, nc, work)
+}
+
+/// Backward from `∂S = Φᵀ ∂x_d` (`k × c`, in `ds`, overwritten), for callers that have
+/// `∂x_d` only in the spectral basis (DiffusionNet's block takes the first MLP layer's and
+/// the gradient features' shares there). Accumulates `∂t` into `dtimes` and `∂x` into `dx`
+/// (stride `lddx`); `nc` (`n × c`) is scratch.
+#[allow(clippy::too_many_arguments)]
+pub fn backward_spectral<T: NnFloat>(
+    s: &ShapeInput<T>,
+    times: &[T],
+    xs: &[T],
+    c: usize,
+    ds: &mut [T],
+    dtimes: &mut [T],
+    dx: &mut [T],
+    lddx: usize,
     nc: &mut [T],
     work: &mut [T],
 ) -> Result<()> {
     let (n, k) = (s.n, s.k);
     let phi = MatRef::row_major(&s.evecs, n, k)?;
-    gemm(
-        T::ONE,
-        phi.t(),
-        MatRef::new(dxd, n, c, lddxd, 1)?,
-        if extra { T::ONE } else { T::ZERO },
-        MatMut::row_major(&mut ks[..k * c], k, c)?,
-        work,
-    )?;
     for q in 0..k {
         let lam = s.evals[q];
         for ch in 0..c {
             let coef = (-(lam * clamp(times[ch]))).exp();
-            let ds = ks[q * c + ch];
+            let d = ds[q * c + ch];
             // The gradient is taken at the clamped time, as in the reference (which
             // clamps the parameter itself before the forward pass).
-            dtimes[ch] -= lam * coef * xs[q * c + ch] * ds;
-            ks[q * c + ch] = (coef * ds).flush_subnormal();
+            dtimes[ch] -= lam * coef * xs[q * c + ch] * d;
+            ds[q * c + ch] = (coef * d).flush_subnormal();
         }
     }
     gemm(
         T::ONE,
         phi,
-        MatRef::row_major(&ks[..k * c], k, c)?,
+        MatRef::row_major(&ds[..k * c], k, c)?,
         T::ZERO,
         MatMut::row_major(&mut nc[..n * c], n, c)?,
         work,

@@ -88,14 +88,54 @@ pub fn forward<T: NnFloat>(
         &z[..2 * nc],
         c,
         &mut b[..2 * nc],
+        2 * c,
     )?;
     features(gxy, b, g, ldg, n, c);
     Ok(())
 }
 
+/// The sparse part of the backward pass from `∂g` (stride `lddg`): writes row `i` of `out`
+/// (stride `ldo ≥ 3c`) as `[r ∂Z_re ∂Z_im]`, with `r = ∇_xᵀ (d ⊙ b_re) + ∇_yᵀ (d ⊙ b_im)`
+/// the part of `∂x_d` that does not go through `Z`. The rest is `∂W_cat += ∂Zᵀ x_d` and
+/// `∂x_d += ∂Z W_cat` ([`backward`]), which a caller that knows `x_d = Φ K` can take in the
+/// spectral basis instead (DiffusionNet's block does). `gxy`, `b` and `g` are the forward
+/// pass's; `dy` (`4n × c`) is scratch.
+#[allow(clippy::too_many_arguments)]
+pub fn backward_sparse<T: NnFloat>(
+    s: &ShapeInput<T>,
+    gxy: &[T],
+    b: &[T],
+    g: &[T],
+    ldg: usize,
+    dg: &[T],
+    lddg: usize,
+    c: usize,
+    out: &mut [T],
+    ldo: usize,
+    dy: &mut [T],
+) -> Result<()> {
+    let nc = s.n * c;
+    check_len(gxy, 2 * nc, "gradient-feature tape [g_x; g_y] (2n × C)")?;
+    check_len(b, 2 * nc, "gradient-feature tape b (n × 2C)")?;
+    check_len(dy, 4 * nc, "gradient-feature scratch (4n × C)")?;
+    if ldo < 3 * c || out.len() < c {
+        return Err(Error::ShapeMismatch {
+            what: "gradient-feature backward output (n × 3C)",
+            expected: 3 * c,
+            got: ldo,
+        });
+    }
+    // dy = [[u w] (n × 2C); d ⊙ b_re; d ⊙ b_im].
+    let (uw, rest) = dy[..4 * nc].split_at_mut(2 * nc);
+    let (pre, pim) = rest.split_at_mut(nc);
+    backward_elementwise(gxy, b, g, ldg, dg, lddg, uw, pre, pim, s.n, c);
+    spmm_add2(&s.grad_x_t, &s.grad_y_t, pre, pim, c, out, ldo, false)?;
+    spmm_complex(&s.grad_x_t, &s.grad_y_t, true, uw, c, &mut out[c..], ldo)
+}
+
 /// Backward from `∂g` (stride `lddg`): accumulates `∂W_cat`, and accumulates (`accumulate`)
 /// or writes `∂x_d` (stride `lddx`). `xd`, `gxy`, `b` and `g` are the forward pass's;
-/// `dy` (`4n × c`), `dz` (`n × 2c`) and `work` are scratch.
+/// `dy` (`4n × c`), `dz` (`n × 3c`) and `work` are scratch.
 #[allow(clippy::too_many_arguments)]
 pub fn backward<T: NnFloat>(
     s: &ShapeInput<T>,
@@ -118,7 +158,7 @@ pub fn backward<T: NnFloat>(
     work: &mut [T],
 ) -> Result<()> {
     let n = s.n;
-    let nc = n * c;
+    let c3 = 3 * c;
     check_len(
         wcat,
         2 * c * c,
@@ -129,18 +169,19 @@ pub fn backward<T: NnFloat>(
         2 * c * c,
         "gradient-feature weight gradient (2C × C)",
     )?;
-    check_len(gxy, 2 * nc, "gradient-feature tape [g_x; g_y] (2n × C)")?;
-    check_len(b, 2 * nc, "gradient-feature tape b (n × 2C)")?;
-    check_len(dy, 4 * nc, "gradient-feature scratch (4n × C)")?;
-    check_len(dz, 2 * nc, "gradient-feature scratch ∂Z (n × 2C)")?;
-    // dy = [[u w] (n × 2C); d ⊙ b_re; d ⊙ b_im].
-    let (uw, rest) = dy[..4 * nc].split_at_mut(2 * nc);
-    let (pre, pim) = rest.split_at_mut(nc);
-    backward_elementwise(gxy, b, g, ldg, dg, lddg, uw, pre, pim, n, c);
-    spmm_add2(&s.grad_x_t, &s.grad_y_t, pre, pim, c, dxd, lddx, accumulate)?;
-    let dz = &mut dz[..2 * nc];
-    spmm_complex(&s.grad_x_t, &s.grad_y_t, true, uw, c, dz)?;
-    let dzm = MatRef::row_major(&dz[..], n, 2 * c)?;
+    check_len(dz, n * c3, "gradient-feature scratch [r ∂Z] (n × 3C)")?;
+    let dz = &mut dz[..n * c3];
+    backward_sparse(s, gxy, b, g, ldg, dg, lddg, c, dz, c3, dy)?;
+    check_len(dxd, (n - 1) * lddx + c, "∂x_d (n × C)")?;
+    for i in 0..n {
+        let (o, r) = (&mut dxd[i * lddx..i * lddx + c], &dz[i * c3..i * c3 + c]);
+        if accumulate {
+            o.iter_mut().zip(r).for_each(|(o, &v)| *o += v);
+        } else {
+            o.copy_from_slice(r);
+        }
+    }
+    let dzm = MatRef::new(&dz[c..], n, 2 * c, c3, 1)?;
     // ∂W_cat += ∂Zᵀ x_d.
     gemm(
         T::ONE,

@@ -30,11 +30,12 @@ multiversion! {
 multiversion! {
     /// Complex product `y = (A + i σB) z` with `σ = −1` if `conj` (`Aᵀ − i Bᵀ` is the
     /// adjoint of `A + i B` when `a`, `b` are the transposes), else `+1`. Rows of `z`
-    /// (`a.ncols()` of them) and of `y` (`a.nrows()`) hold `c` real parts followed by `c`
-    /// imaginary parts (stride `2c`): `y_re = A z_re − σB z_im`, `y_im = σB z_re + A z_im`.
+    /// (`a.ncols()` of them, stride `2c`) and of `y` (`a.nrows()`, stride `ldy ≥ 2c`) hold
+    /// `c` real parts followed by `c` imaginary parts:
+    /// `y_re = A z_re − σB z_im`, `y_im = σB z_re + A z_im`.
     /// `a` and `b` must satisfy [`same_pattern`].
     pub fn spmm_complex<T: NnFloat>(
-        a: &Csr<T>, b: &Csr<T>, conj: bool, z: &[T], c: usize, y: &mut [T],
+        a: &Csr<T>, b: &Csr<T>, conj: bool, z: &[T], c: usize, y: &mut [T], ldy: usize,
     ) -> Result<()> => spmm_complex_impl
 }
 
@@ -151,6 +152,7 @@ fn spmm_complex_impl<T: NnFloat>(
     z: &[T],
     c: usize,
     y: &mut [T],
+    ldy: usize,
 ) -> Result<()> {
     if !same_pattern(a, b) {
         return Err(Error::InvalidParameter {
@@ -158,11 +160,16 @@ fn spmm_complex_impl<T: NnFloat>(
         });
     }
     let w = 2 * c;
-    check_operands(a, z, w, w, y, w)?;
+    if ldy < w {
+        return Err(Error::InvalidParameter {
+            what: "spmm_complex: output stride below 2c",
+        });
+    }
+    check_operands(a, z, w, w, y, ldy)?;
     let sign = if conj { -T::ONE } else { T::ONE };
     let (ip, ix, da, db) = (a.indptr(), a.indices(), a.data(), b.data());
     for i in 0..a.nrows() {
-        let (yr, yi) = y[i * w..i * w + w].split_at_mut(c);
+        let (yr, yi) = y[i * ldy..i * ldy + w].split_at_mut(c);
         yr.fill(T::ZERO);
         yi.fill(T::ZERO);
         for p in ip[i]..ip[i + 1] {
@@ -252,10 +259,11 @@ mod tests {
         let (mut az, mut bz) = (vec![0.0; 3 * c], vec![0.0; 3 * c]);
         spmm(&a, &z, c, c, &mut az, c, false).unwrap();
         spmm(&b, &z, c, c, &mut bz, c, false).unwrap();
+        let mut y0 = vec![0.0; 6 * c];
         for conj in [false, true] {
             let sg = if conj { -1.0 } else { 1.0 };
             let mut y = vec![9.0; 6 * c];
-            spmm_complex(&a, &b, conj, &zc, c, &mut y).unwrap();
+            spmm_complex(&a, &b, conj, &zc, c, &mut y, 2 * c).unwrap();
             for i in 0..3 {
                 for ch in 0..c {
                     let k = i * c + ch;
@@ -265,7 +273,8 @@ mod tests {
                 }
             }
         }
-        assert!(spmm_complex(&a, &b, false, &zc, c, &mut [0.0; 5]).is_err());
+        assert!(spmm_complex(&a, &b, false, &zc, c, &mut [0.0; 5], 2 * c).is_err());
+        assert!(spmm_complex(&a, &b, false, &zc, c, &mut y0, c).is_err());
         // y += A x + B z against two accumulating products (4 × 3 outputs: the transposes).
         let (at, bt) = (a.adjoint(), b.adjoint());
         let x3: Vec<f64> = x[..3 * c].to_vec();
@@ -288,7 +297,7 @@ mod tests {
         let d = Csr::from_parts(3, 4, vec![0, 1, 3, 5], vec![0, 1, 3, 2, 3], vec![1.0; 5]).unwrap();
         assert!(!same_pattern(&a, &d));
         assert!(spmm_pair(&a, &d, &x, c, c, &mut ya, &mut yb).is_err());
-        assert!(spmm_complex(&a, &d, false, &zc, c, &mut vec![0.0; 6 * c]).is_err());
+        assert!(spmm_complex(&a, &d, false, &zc, c, &mut y0, 2 * c).is_err());
         assert!(spmm_add2(&a, &d, &x3, &z3, c, &mut ya, c, true).is_err());
     }
 }
