@@ -61,7 +61,8 @@ pub fn map_from_fmap(
     let q = leading(phi1, n1, ld1, k)?;
     let p2 = leading(phi2, n2, ld2, k)?;
     let mut emb = vec![0.0; n2 * k];
-    let mut work = vec![0.0; gemm_req()];
+    // Two workspaces: the product may use two threads (with the `parallel` feature).
+    let mut work = vec![0.0; 2 * gemm_req()];
     gemm(
         1.0,
         MatRef::row_major(&p2, n2, k)?,
@@ -95,7 +96,8 @@ pub fn nearest_rows(queries: &[f32], points: &[f32], d: usize) -> Result<Vec<usi
         .collect();
     const BLOCK: usize = 256;
     let mut dots = vec![0.0f32; BLOCK * np];
-    let mut work = vec![0.0f32; gemm_req()];
+    // Two workspaces: the products may use two threads (with the `parallel` feature).
+    let mut work = vec![0.0f32; 2 * gemm_req()];
     let mut out = vec![0usize; nq];
     let pm = MatRef::row_major(points, np, d)?.t();
     let mut q0 = 0;

@@ -22,7 +22,12 @@
 //! without it, from the compile-time target features. The routine allocates nothing: the
 //! caller passes a packing buffer of [`gemm_req_for`] elements (at most [`gemm_req`]). With
 //! the `parallel` feature, a buffer of two such workspaces asks for two threads (the rows
-//! of `C` are split); the caller thus chooses the parallelism by the memory it provides.
+//! of `C` are split); the caller thus chooses the parallelism by the memory it provides:
+//! at least `2·`[`gemm_req`] elements, or, below [`gemm_req`], at least
+//! `2·`[`gemm_req_for`]`(m, n, k)`, run on two threads. A buffer of [`gemm_req`] up to
+//! `2·`[`gemm_req`]` − 1` elements — the one workspace that serves every shape — always runs
+//! on one thread, even for a product small enough to fit it twice (callers that already
+//! run on several threads, such as the two shapes of a training step, pass that).
 
 use crate::error::{Error, Result};
 use crate::scalar::Real;
@@ -227,6 +232,18 @@ pub const fn gemm_req_for(m: usize, n: usize, k: usize) -> usize {
     a + b + MAX_TILE
 }
 
+/// Whether a product `m × k` by `k × n` given `len` elements of workspace is split between
+/// two threads (with the `parallel` feature; see the module docs): the buffer holds two
+/// workspaces — at least `2·gemm_req()`, or below `gemm_req()` at least
+/// `2·gemm_req_for(m, n, k)` — and the product is large enough (`m ≥ 8·mr`, `m·n·k ≥ 2²⁰`).
+/// A buffer of `gemm_req()` to `2·gemm_req() − 1` elements means one thread.
+#[cfg_attr(not(feature = "parallel"), allow(dead_code))]
+fn two_threads(len: usize, m: usize, n: usize, k: usize, mr: usize) -> bool {
+    let (all, need) = (gemm_req(), gemm_req_for(m, n, k));
+    let two = len >= 2 * all || (len < all && len >= 2 * need);
+    two && m >= 8 * mr && m * n * k >= 1 << 20
+}
+
 /// `C ← α·A·B + β·C` with the fastest kernel for this CPU (`A`: m×k, `B`: k×n, `C`: m×n).
 ///
 /// When `β = 0`, `C` is not read (it may hold NaN). `work` must hold [`gemm_req_for`]`(m, n, k)`
@@ -281,7 +298,7 @@ pub fn gemm_with<T: GemmScalar>(
     #[cfg(feature = "parallel")]
     {
         // Two whole workspaces: split the rows of C (and A) between two threads.
-        if work.len() >= 2 * need && m >= 8 * kernel.mr && m * n * k >= 1 << 20 {
+        if two_threads(work.len(), m, n, k, kernel.mr) {
             let half = (m / 2).div_ceil(kernel.mr) * kernel.mr;
             let (w0, w1) = work.split_at_mut(work.len() / 2);
             let a0 = MatRef { rows: half, ..a };
@@ -1087,6 +1104,25 @@ mod tests {
     #[test]
     fn gemm_matches_naive_f32_all_kernels() {
         check::<f32>(1e-5);
+    }
+
+    /// The workspace decides the threads: one `gemm_req()` buffer is one thread even for a
+    /// product that fits it twice (the DiffusionNet products: this was once taken as a
+    /// request for two threads, and a training step running two shapes on two threads then
+    /// ran four); two of them, or twice an exact workspace, are two.
+    #[test]
+    fn one_full_workspace_is_one_thread() {
+        let (m, n, k, mr) = (5000, 128, 128, 6);
+        let need = gemm_req_for(m, n, k);
+        assert!(2 * need < gemm_req());
+        assert!(!two_threads(need, m, n, k, mr));
+        assert!(two_threads(2 * need, m, n, k, mr));
+        assert!(!two_threads(gemm_req(), m, n, k, mr));
+        assert!(!two_threads(2 * gemm_req() - 1, m, n, k, mr));
+        assert!(two_threads(2 * gemm_req(), m, n, k, mr));
+        // Too small to split, whatever the buffer.
+        assert!(!two_threads(2 * gemm_req(), 40, n, k, mr));
+        assert!(!two_threads(2 * gemm_req(), 64, 64, 64, mr));
     }
 
     /// With two workspaces (and the `parallel` feature) the rows are split between two

@@ -137,6 +137,10 @@ pub fn crc32_threads(data: &[u8], threads: usize) -> u32 {
 /// The fold constant for a distance of `bits` (a multiple of 8): `x^bits mod P`, reflected
 /// and shifted left by one, so that a carry-less product of a 64-bit message half with it
 /// lands in a 128-bit register the way the message's next 128 bits lie (module docs).
+#[cfg_attr(
+    not(all(feature = "std", target_arch = "x86_64", not(miri))),
+    allow(dead_code)
+)]
 const fn fold_constant(bits: u64) -> u64 {
     (x_pow_bytes(bits / 8) as u64) << 1
 }
