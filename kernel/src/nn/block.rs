@@ -10,10 +10,15 @@
 //! Dropout (probability `p`, scaling kept units by `1/(1−p)` as PyTorch does) sits before
 //! every MLP linear layer but the first, and only in training mode.
 //!
-//! The backward pass never forms the first MLP layer's gradient with respect to `x_d` on
-//! the vertices: `x_d = Φ K` with `K = e^{−λt} ⊙ x_s`, and the diffusion's backward only
-//! needs `Φᵀ ∂x_d`, so that layer's share is taken in the spectral basis (`T = Φᵀ ∂z`,
-//! `∂W_d = Tᵀ K`, `Φᵀ ∂x_d ∋ T W_d`): one product over all vertices fewer per block.
+//! The backward pass never forms `∂x_d` on the vertices: `x_d = Φ K` with
+//! `K = e^{−λt} ⊙ x_s`, and the diffusion's backward only needs `∂S = Φᵀ ∂x_d`, so the
+//! shares that reach `x_d` through a weight are taken in the spectral basis:
+//! - the first MLP layer's (`T = Φᵀ ∂z`, `∂W_d = Tᵀ K`, `∂S ∋ T W_d`);
+//! - the gradient features' (`[R P] = Φᵀ [r ∂Z]` with `r` their sparse share and `∂Z` the
+//!   gradient of `Z = x_d W_catᵀ`, see [`gradient_features`]: `∂S ∋ R + P W_cat`,
+//!   `∂W_cat = Pᵀ K`).
+//!
+//! Three products over all vertices fewer per block than the plain backward.
 
 use alloc::vec;
 use alloc::vec::Vec;
