@@ -249,7 +249,7 @@ impl<T: NnFloat> Tape<T> {
         let per_block = 3 * n * c + k * c + 2 * n * c + 2 * n * c + n * h;
         cfg.n_blocks * per_block
             + n * c
-            + (n * c + k * c + k * hmax + 2 * n * c + 4 * n * c + 2 * n * c + 2 * n * hmax)
+            + (n * c + 5 * k * c + k * hmax + n * c + 4 * n * c + 3 * n * c + 2 * n * hmax)
             + crate::dense::gemm_req()
             + 2 * n * c
     }
