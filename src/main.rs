@@ -134,6 +134,10 @@ enum Command {
         /// derail a long run at lr 1e-3).
         #[arg(long)]
         clip_grad: Option<f64>,
+        /// Dropout probability in the networks' MLPs while training (the official code's
+        /// 0.5; 0 disables it). Like the loss weights, repeat it with `--resume`.
+        #[arg(long, default_value_t = 0.5)]
+        dropout: f64,
     },
     /// Match mesh A to mesh B: one target vertex index per source vertex.
     Match {
@@ -286,6 +290,7 @@ fn main() -> ExitCode {
             init,
             snapshot_every,
             clip_grad,
+            dropout,
         } => cmd::train(cmd::TrainArgs {
             shapes,
             out,
@@ -302,6 +307,7 @@ fn main() -> ExitCode {
             init,
             snapshot_every: snapshot_every.map(|v| v as usize),
             clip_grad,
+            dropout,
         }),
     };
     match result {

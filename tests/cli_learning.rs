@@ -146,6 +146,31 @@ fn training_is_reproducible_and_resume_is_exact() {
         assert!(loss.is_finite() && loss > 0.0);
     }
 
+    // --dropout reaches the networks: without dropout the first step's loss differs from
+    // the default run's (same seed, so the same initialisation and pair), and it is
+    // reproducible.
+    let nodrop = [d.join("nodrop.safetensors"), d.join("nodrop2.safetensors")];
+    for out in &nodrop {
+        let mut a: Vec<&str> = vec!["train"];
+        a.extend_from_slice(&common);
+        a.extend_from_slice(&["--out", s(out), "--steps", "1", "--dropout", "0"]);
+        ok(&duofm(&a));
+    }
+    assert_eq!(
+        std::fs::read(&nodrop[0]).unwrap(),
+        std::fs::read(&nodrop[1]).unwrap()
+    );
+    let first_loss = |log: &str| -> f64 {
+        let l = log.lines().nth(1).unwrap();
+        l.split('\t').nth(4).unwrap().parse().unwrap()
+    };
+    let log0 = std::fs::read_to_string(d.join("nodrop.safetensors.log")).unwrap();
+    assert_ne!(
+        first_loss(&log),
+        first_loss(&log0),
+        "--dropout 0 changed nothing"
+    );
+
     // match: one target index per source vertex, in range; --color-out writes a PLY.
     let map = d.join("map.txt");
     let col = d.join("b_colored.ply");

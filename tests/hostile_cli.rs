@@ -541,6 +541,23 @@ fn damaged_checkpoint_is_not_resumed() {
     ]);
     assert_eq!(r.status, 2, "{}", r.stderr);
     assert!(r.stderr.contains("--clip-grad"), "{}", r.stderr);
+    // So is a dropout probability outside [0, 1).
+    for bad in ["1", "-0.1", "NaN"] {
+        let r = duofm(&[
+            "train",
+            "--shapes",
+            s(&shapes),
+            "--out",
+            s(&dir.join("x.safetensors")),
+            "--steps",
+            "1",
+            "--cache",
+            s(&cache),
+            &format!("--dropout={bad}"),
+        ]);
+        assert_eq!(r.status, 2, "{}", r.stderr);
+        assert!(r.stderr.contains("--dropout"), "{}", r.stderr);
+    }
     let r = train("3", true);
     assert_eq!(r.status, 0, "an intact checkpoint resumes: {}", r.stderr);
     let bytes = std::fs::read(&ckpt).unwrap();

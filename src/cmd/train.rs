@@ -39,6 +39,8 @@ pub struct TrainArgs {
     pub init: Option<PathBuf>,
     pub snapshot_every: Option<usize>,
     pub clip_grad: Option<f64>,
+    /// Dropout probability of the MLPs in training mode.
+    pub dropout: f64,
 }
 
 /// Mesh files of a folder, sorted by name.
@@ -288,15 +290,28 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
         .cache
         .clone()
         .unwrap_or_else(|| args.shapes.join(".duofm-cache"));
+    if !(0.0..1.0).contains(&args.dropout) {
+        return Err(format!(
+            "--dropout must be a probability in [0, 1), not {}",
+            args.dropout
+        ));
+    }
     let shapes = prepare_shapes(&files, &cache, &fmap)?;
     let net = match &args.init {
         Some(p) => {
             let b = std::fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-            DiffusionNet::from_safetensors(&b, 0.5)
+            DiffusionNet::from_safetensors(&b, args.dropout)
                 .map_err(|e| format!("{}: {e}", p.display()))?
                 .0
         }
-        None => DiffusionNet::new(NetConfig::default(), args.seed).map_err(|e| e.to_string())?,
+        None => DiffusionNet::new(
+            NetConfig {
+                dropout: args.dropout,
+                ..NetConfig::default()
+            },
+            args.seed,
+        )
+        .map_err(|e| e.to_string())?,
     };
     let mut tr = Trainer::new(net, fmap);
     tr.adam.lr = args.lr;
