@@ -526,37 +526,28 @@ fn damaged_checkpoint_is_not_resumed() {
         s
     };
     assert_eq!((step_of(&ckpt), step_of(&prev)), ("2".into(), "1".into()));
-    // A clipping bound that is not a positive number is refused.
-    let r = duofm(&[
-        "train",
-        "--shapes",
-        s(&shapes),
-        "--out",
-        s(&dir.join("x.safetensors")),
-        "--steps",
-        "1",
-        "--cache",
-        s(&cache),
-        "--clip-grad=-1",
-    ]);
-    assert_eq!(r.status, 2, "{}", r.stderr);
-    assert!(r.stderr.contains("--clip-grad"), "{}", r.stderr);
-    // So is a dropout probability outside [0, 1).
-    for bad in ["1", "-0.1", "NaN"] {
+    // A clipping bound that is not a positive number is refused, and so is a dropout
+    // probability outside [0, 1): exit status 2 and a message naming the flag.
+    let x = dir.join("x.safetensors");
+    let refused = |flag: &str, arg: &str| {
         let r = duofm(&[
             "train",
             "--shapes",
             s(&shapes),
             "--out",
-            s(&dir.join("x.safetensors")),
+            s(&x),
             "--steps",
             "1",
             "--cache",
             s(&cache),
-            &format!("--dropout={bad}"),
+            arg,
         ]);
-        assert_eq!(r.status, 2, "{}", r.stderr);
-        assert!(r.stderr.contains("--dropout"), "{}", r.stderr);
+        assert_eq!(r.status, 2, "{arg}: {}", r.stderr);
+        assert!(r.stderr.contains(flag), "{arg}: {}", r.stderr);
+    };
+    refused("--clip-grad", "--clip-grad=-1");
+    for bad in ["1", "-0.1", "NaN"] {
+        refused("--dropout", &format!("--dropout={bad}"));
     }
     let r = train("3", true);
     assert_eq!(r.status, 0, "an intact checkpoint resumes: {}", r.stderr);
