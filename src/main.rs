@@ -123,6 +123,10 @@ enum Command {
         /// Weight of the optional bijectivity loss ‖C₁₂C₂₁ − I‖² (0: off, as in DUO-FM).
         #[arg(long, default_value_t = 0.0)]
         w_bij: f64,
+        /// Weight of the optional Laplacian-commutativity loss ‖CΛ₁ − Λ₂C‖², eigenvalues
+        /// divided by their joint maximum (0: off, as in DUO-FM).
+        #[arg(long, default_value_t = 0.0)]
+        w_lap: f64,
         /// Start from these weights instead of a fresh initialisation.
         #[arg(long)]
         init: Option<PathBuf>,
@@ -138,6 +142,11 @@ enum Command {
         /// 0.5; 0 disables it). Like the loss weights, repeat it with `--resume`.
         #[arg(long, default_value_t = 0.5)]
         dropout: f64,
+        /// Width of the network's blocks and MLP layers for a fresh initialisation (the
+        /// official 128) [default: 128]. With `--init` the weights file sets it; repeat it
+        /// with `--resume`.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=4096))]
+        width: Option<u64>,
     },
     /// Match mesh A to mesh B: one target vertex index per source vertex.
     Match {
@@ -287,10 +296,12 @@ fn main() -> ExitCode {
             w_c,
             w_q,
             w_bij,
+            w_lap,
             init,
             snapshot_every,
             clip_grad,
             dropout,
+            width,
         } => cmd::train(cmd::TrainArgs {
             shapes,
             out,
@@ -304,10 +315,12 @@ fn main() -> ExitCode {
             w_c,
             w_q,
             w_bij,
+            w_lap,
             init,
             snapshot_every: snapshot_every.map(|v| v as usize),
             clip_grad,
             dropout,
+            width: width.map(|w| w as usize),
         }),
     };
     match result {

@@ -195,6 +195,115 @@ fn training_is_reproducible_and_resume_is_exact() {
     assert!(std::fs::read(&col).unwrap().starts_with(b"ply"));
 }
 
+/// `--width` builds a narrower network that is saved, resumed and used for matching as
+/// such; a contradicting `--init` and a resume without the width are refused with a clear
+/// message. `--w-lap` adds its term to the logged loss (which is otherwise `loss_c +
+/// loss_q`).
+#[test]
+fn width_and_commutativity_options_reach_the_run() {
+    let d = dir("width");
+    let sd = shapes(&d);
+    let cache = d.join("cache");
+    let narrow = d.join("narrow.safetensors");
+    let base = |out: &Path| -> Vec<String> {
+        [
+            "train",
+            "--shapes",
+            s(&sd),
+            "--cache",
+            s(&cache),
+            "--checkpoint-every",
+            "1",
+            "--out",
+            s(out),
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect()
+    };
+    let run = |args: Vec<String>| {
+        let a: Vec<&str> = args.iter().map(|a| a.as_str()).collect();
+        duofm(&a)
+    };
+    let with = |mut v: Vec<String>, extra: &[&str]| {
+        v.extend(extra.iter().map(|a| a.to_string()));
+        v
+    };
+    ok(&run(with(
+        base(&narrow),
+        &["--steps", "2", "--width", "16"],
+    )));
+    let bytes = std::fs::read(&narrow).unwrap();
+    let (net, _) = duofm_kernel::nn::DiffusionNet::from_safetensors(&bytes, 0.5).unwrap();
+    assert_eq!(net.config.width, 16);
+    assert_eq!(net.config.mlp_hidden, vec![16, 16]);
+    assert_eq!((net.config.c_in, net.config.c_out), (128, 128));
+    // Resuming needs the width again.
+    let o = run(with(base(&narrow), &["--steps", "3", "--resume"]));
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--width"), "{err}");
+    ok(&run(with(
+        base(&narrow),
+        &["--steps", "3", "--resume", "--width", "16"],
+    )));
+    // --init sets the width; another --width contradicts it.
+    let o = run(with(
+        base(&d.join("x.safetensors")),
+        &["--steps", "1", "--init", s(&narrow), "--width", "32"],
+    ));
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("contradicts"));
+    ok(&run(with(
+        base(&d.join("x.safetensors")),
+        &["--steps", "1", "--init", s(&narrow)],
+    )));
+    // The narrow model matches.
+    let map = d.join("map.txt");
+    ok(&duofm(&[
+        "match",
+        s(&sd.join("a.off")),
+        s(&sd.join("b.off")),
+        "--model",
+        s(&narrow),
+        "--out",
+        s(&map),
+    ]));
+    let idx: Vec<usize> = std::fs::read_to_string(&map)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    assert_eq!(idx.len(), 162);
+    assert!(idx.iter().all(|&i| i < 642));
+
+    // --w-lap: logged loss − loss_c − loss_q is w_lap times a positive term, 0 without.
+    let extra = |log: &Path| -> f64 {
+        let log = std::fs::read_to_string(log).unwrap();
+        let f: Vec<f64> = log
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split('\t')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        f[4] - f[5] - f[6]
+    };
+    for (w, name) in [(None, "nolap"), (Some("2.5"), "lap")] {
+        let out = d.join(format!("{name}.safetensors"));
+        let mut a = with(base(&out), &["--steps", "1", "--width", "16"]);
+        if let Some(w) = w {
+            a = with(a, &["--w-lap", w]);
+        }
+        ok(&run(a));
+        let e = extra(&d.join(format!("{name}.safetensors.log")));
+        match w {
+            None => assert!(e.abs() < 1e-5, "{e}"),
+            Some(_) => assert!(e > 1e-4, "{e}"),
+        }
+    }
+}
+
 #[test]
 fn eval_scores_faust_pairs() {
     let Some(data) = common::data_dir() else {

@@ -345,12 +345,17 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
         };
         let (pa, pb) = (ps(&sa), ps(&sb));
         // The map layers and loss alone, with respect to the features (smooth); then the
-        // same with the optional bijectivity term ‖C₁₂C₂₁ − I‖² (both solves).
+        // same with the optional bijectivity term ‖C₁₂C₂₁ − I‖² (both solves) and with the
+        // optional Laplacian-commutativity term ‖CΛ̂₁ − Λ̂₂C‖².
         for (pm, what) in [
             (p, "map layers C, Q and loss"),
             (
                 FmapParams { w_bij: 0.7, ..p },
                 "map layers C, Q and loss with the bijectivity term",
+            ),
+            (
+                FmapParams { w_lap: 3.0, ..p },
+                "map layers C, Q and loss with the commutativity term",
             ),
         ] {
             let fa0 = randv(&mut rng, n * 128, 1.0);
@@ -362,7 +367,8 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             let (mut ga, mut gb) = (vec![0.0; n * 128], vec![0.0; sb.n() * 128]);
             let o = pair_loss(&pa, &pb, &fa0, &fb0, 128, &pm, Some((&mut ga, &mut gb))).unwrap();
             assert_eq!(o.loss_bij > 0.0, pm.w_bij != 0.0);
-            let total = o.loss_c + o.loss_q + pm.w_bij * o.loss_bij;
+            assert!(o.loss_lap > 0.0);
+            let total = o.loss_c + o.loss_q + pm.w_bij * o.loss_bij + pm.w_lap * o.loss_lap;
             assert!((o.loss - total).abs() <= 1e-12 * o.loss);
             let mut th = fa0.clone();
             th.extend(&fb0);

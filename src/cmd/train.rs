@@ -36,11 +36,15 @@ pub struct TrainArgs {
     pub w_c: f64,
     pub w_q: f64,
     pub w_bij: f64,
+    pub w_lap: f64,
     pub init: Option<PathBuf>,
     pub snapshot_every: Option<usize>,
     pub clip_grad: Option<f64>,
     /// Dropout probability of the MLPs in training mode.
     pub dropout: f64,
+    /// Block and MLP width of a freshly initialised network (`None`: 128, or the width of
+    /// `--init`'s weights).
+    pub width: Option<usize>,
 }
 
 /// Mesh files of a folder, sorted by name.
@@ -192,7 +196,11 @@ fn load_checkpoint(tr: &mut Trainer, path: &Path) -> Result<usize, String> {
             .to_f32()
             .map_err(|e| e.to_string())?;
         if v.len() != t.len() {
-            return Err(format!("{}: {} has the wrong size", path.display(), t.name));
+            return Err(format!(
+                "{}: {} has the wrong size (was the run started with another --width?)",
+                path.display(),
+                t.name
+            ));
         }
         tr.net.params[t.offset..t.offset + t.len()].copy_from_slice(&v);
     }
@@ -284,6 +292,7 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
         w_c: args.w_c,
         w_q: args.w_q,
         w_bij: args.w_bij,
+        w_lap: args.w_lap,
         ..FmapParams::default()
     };
     let cache = args
@@ -300,13 +309,23 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
     let net = match &args.init {
         Some(p) => {
             let b = std::fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-            DiffusionNet::from_safetensors(&b, args.dropout)
+            let net = DiffusionNet::from_safetensors(&b, args.dropout)
                 .map_err(|e| format!("{}: {e}", p.display()))?
-                .0
+                .0;
+            if let Some(w) = args.width.filter(|&w| w != net.config.width) {
+                return Err(format!(
+                    "--width {w} contradicts --init {}, a network of width {}",
+                    p.display(),
+                    net.config.width
+                ));
+            }
+            net
         }
         None => DiffusionNet::new(
             NetConfig {
                 dropout: args.dropout,
+                width: args.width.unwrap_or(128),
+                mlp_hidden: vec![args.width.unwrap_or(128); 2],
                 ..NetConfig::default()
             },
             args.seed,

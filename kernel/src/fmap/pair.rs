@@ -3,12 +3,19 @@
 //! ```text
 //! A = Φ₁[:, :k]ᵀ M₁ F₁,  B = Φ₂[:, :k]ᵀ M₂ F₂,  C = solve(A, B, D(λ₁, λ₂), λ)     (k × k)
 //! A_Q = S₁ F₁,          B_Q = S₂ F₂,          Q = solve(A_Q, B_Q, D(ν₁, ν₂), λ)  (k_Q × k_Q)
-//! L = w_C ‖C Cᵀ − I‖² + w_Q ‖Q Qᴴ − I‖² [+ w_bij ‖C C₂₁ − I‖²]
+//! L = w_C ‖C Cᵀ − I‖² + w_Q ‖Q Qᴴ − I‖² [+ w_bij ‖C C₂₁ − I‖²] [+ w_lap ‖C Λ̂₁ − Λ̂₂ C‖²]
 //! ```
 //! The optional bijectivity term (off by default, not in DUO-FM; the unsupervised loss of
 //! Roufosse, Sharma & Ovsjanikov 2019 and of Deep Shells/ULRSSM) also solves the map the
 //! other way, `C₂₁ = solve(B, A, D(λ₂, λ₁), λ)`, and asks the round trip to be the
 //! identity: with `E = C C₂₁ − I`, `∂/∂C = 2 E C₂₁ᵀ` and `∂/∂C₂₁ = 2 Cᵀ E`.
+//! The optional Laplacian-commutativity term (off by default, not in DUO-FM's loss, where
+//! commutativity lives only in the solve's mask; the unsupervised term of SURFMNet,
+//! Roufosse, Sharma & Ovsjanikov 2019) asks `C` to commute with the Laplacians. With the
+//! eigenvalues divided by their joint maximum `s = max(λ₁[:k] ∪ λ₂[:k])` as in the resolvent
+//! mask (so the weight does not depend on the shapes' scale), `Λ̂ = diag(λ/s)` and
+//! `‖C Λ̂₁ − Λ̂₂ C‖² = Σᵢⱼ C²ᵢⱼ (λ̂₁ⱼ − λ̂₂ᵢ)²`, whose gradient is `2 Cᵢⱼ (λ̂₁ⱼ − λ̂₂ᵢ)²`.
+//! (SURFMNet's weight 1e-3 on raw eigenvalues is `1e-3 s²` here.)
 //! The backward pass runs the chain in reverse: `G_F₁ = M₁ Φ₁ G_A + Re(S₁ᴴ G_{A_Q})` and the
 //! same for shape 2. Everything here is `f64`/complex128 (the maps are small).
 //!
@@ -44,6 +51,9 @@ pub struct FmapParams {
     pub w_q: f64,
     /// Weight of the bijectivity term `‖C C₂₁ − I‖²` (0: off, as in DUO-FM).
     pub w_bij: f64,
+    /// Weight of the Laplacian-commutativity term `‖C Λ̂₁ − Λ̂₂ C‖²` on max-normalised
+    /// eigenvalues (0: off, as in DUO-FM).
+    pub w_lap: f64,
 }
 
 impl Default for FmapParams {
@@ -56,6 +66,7 @@ impl Default for FmapParams {
             w_c: 1.0,
             w_q: 1.0,
             w_bij: 0.0,
+            w_lap: 0.0,
         }
     }
 }
@@ -204,7 +215,9 @@ pub struct PairOutput {
     pub loss_q: f64,
     /// `‖C C₂₁ − I‖²` (0 unless `w_bij ≠ 0`).
     pub loss_bij: f64,
-    /// `w_C loss_c + w_Q loss_q + w_bij loss_bij`.
+    /// `‖C Λ̂₁ − Λ̂₂ C‖²` (always computed; it costs `k²`).
+    pub loss_lap: f64,
+    /// `w_C loss_c + w_Q loss_q + w_bij loss_bij + w_lap loss_lap`.
     pub loss: f64,
 }
 
@@ -328,6 +341,7 @@ pub fn pair_loss_projected(
         loss_bij = l;
         bij = Some((c21, g12, g21));
     }
+    let (loss_lap, glap) = commutativity(&cs.x, &s1.evals, &s2.evals, k);
     let use_q = kq > 0 && p.w_q != 0.0;
     let (mut q, mut loss_q) = (Vec::new(), 0.0);
     let mut q_parts = None;
@@ -347,7 +361,7 @@ pub fn pair_loss_projected(
         q = qs.x.clone();
         q_parts = Some((aq, bq, qs, gq));
     }
-    let loss = p.w_c * loss_c + p.w_q * loss_q + p.w_bij * loss_bij;
+    let loss = p.w_c * loss_c + p.w_q * loss_q + p.w_bij * loss_bij + p.w_lap * loss_lap;
     if !loss.is_finite() {
         return Err(Error::NonFiniteResult {
             what: "functional-map loss",
@@ -355,7 +369,11 @@ pub fn pair_loss_projected(
     }
     let mut cg = None;
     if with_grads {
-        let mut gc: Vec<f64> = gc.iter().map(|g| g * p.w_c).collect();
+        let mut gc: Vec<f64> = gc
+            .iter()
+            .zip(&glap)
+            .map(|(g, h)| g * p.w_c + h * p.w_lap)
+            .collect();
         let mut gba = None;
         if let Some((c21, g12, g21)) = bij.as_ref() {
             for (g, h) in gc.iter_mut().zip(g12) {
@@ -395,10 +413,34 @@ pub fn pair_loss_projected(
             loss_c,
             loss_q,
             loss_bij,
+            loss_lap,
             loss,
         },
         cg,
     ))
+}
+
+/// `‖C Λ̂₁ − Λ̂₂ C‖²_F = Σᵢⱼ C²ᵢⱼ (λ̂₁ⱼ − λ̂₂ᵢ)²` of a `k × k` map (`λ̂ = λ / s`, `s` the
+/// joint maximum of both spectra's first `k`; `s = 1` if that is not positive) and its
+/// gradient `2 Cᵢⱼ (λ̂₁ⱼ − λ̂₂ᵢ)²`.
+fn commutativity(c: &[f64], ev1: &[f64], ev2: &[f64], k: usize) -> (f64, Vec<f64>) {
+    let s = ev1[..k]
+        .iter()
+        .chain(&ev2[..k])
+        .fold(0.0f64, |m, &v| m.max(v));
+    let s = if s > 0.0 { s } else { 1.0 };
+    let mut g = vec![0.0; k * k];
+    let mut loss = 0.0;
+    for i in 0..k {
+        for j in 0..k {
+            let d = (ev1[j] - ev2[i]) / s;
+            let w = d * d;
+            let x = c[i * k + j];
+            loss += w * x * x;
+            g[i * k + j] = 2.0 * w * x;
+        }
+    }
+    (loss, g)
 }
 
 /// `‖X Y − I‖²_F` of two `k × k` maps and its gradients `2 E Yᵀ` and `2 Xᵀ E`
@@ -462,5 +504,43 @@ mod tests {
             "{r:?} {g1:?}"
         );
         assert!(pair_loss(&s, &s, &f1, &f2, 2, &p, None).is_ok());
+    }
+
+    /// The commutativity term against the matrix products `C Λ̂₁ − Λ̂₂ C` written out, on
+    /// spectra of different sizes and maxima (the normaliser is the joint maximum).
+    #[test]
+    fn commutativity_is_the_matrix_norm() {
+        let k = 3;
+        let c = [0.9, -0.2, 0.05, 0.3, 1.1, -0.4, 0.0, 0.25, -0.8];
+        let (ev1, ev2) = ([0.0, 2.0, 5.0, 99.0], [0.1, 1.5, 8.0]);
+        let (loss, g) = commutativity(&c, &ev1, &ev2, k);
+        let s = 8.0;
+        let mut want = 0.0;
+        for i in 0..k {
+            for j in 0..k {
+                // (C Λ̂₁)ᵢⱼ = Σₚ Cᵢₚ [p = j] λ₁ⱼ/s ;  (Λ̂₂ C)ᵢⱼ = λ₂ᵢ/s Cᵢⱼ.
+                let mut cl = 0.0;
+                for p in 0..k {
+                    let l1 = if p == j { ev1[j] / s } else { 0.0 };
+                    cl += c[i * k + p] * l1;
+                }
+                let e = cl - ev2[i] / s * c[i * k + j];
+                want += e * e;
+                let h = 1e-6;
+                let mut cp = c;
+                cp[i * k + j] += h;
+                let mut cm = c;
+                cm[i * k + j] -= h;
+                let fd = (commutativity(&cp, &ev1, &ev2, k).0
+                    - commutativity(&cm, &ev1, &ev2, k).0)
+                    / (2.0 * h);
+                assert!(
+                    (fd - g[i * k + j]).abs() <= 1e-8,
+                    "{i} {j}: {fd} vs {}",
+                    g[i * k + j]
+                );
+            }
+        }
+        assert!((loss - want).abs() <= 1e-14 * want, "{loss} vs {want}");
     }
 }
