@@ -70,8 +70,14 @@ pub fn prepare(net: &DiffusionNet<f32>, data: ShapeData, what: &str) -> Result<P
     let mut out = vec![0.0f32; n * net.config.c_out];
     // The shapes are prepared one after the other: the network's products may use both
     // threads.
-    net.forward(&input, &w, Mode::Eval, &mut Tape::with_threads(2), &mut out)
-        .map_err(e)?;
+    net.forward(
+        &input,
+        &w,
+        Mode::Infer,
+        &mut Tape::with_threads(2),
+        &mut out,
+    )
+    .map_err(e)?;
     let fm = FmapParams {
         kq: 0,
         ..FmapParams::default()

@@ -66,7 +66,31 @@ fn diffusionnet_forward_and_backward_match_torch() {
         let e = rel(&got, &r[fk].to_f64().unwrap());
         println!("{fk}: relative error {e:.2e}");
         assert!(e < 1e-4, "{fk}: {e}");
+        // Inference mode (one shared block tape) gives the same features bit for bit, on a
+        // fresh tape and on one a training-mode pass has grown, and allows no backward.
+        let mut tape_i = Tape::new();
+        let mut out_i = vec![1.0f32; s.n() * 128];
+        net.forward(&inp, &x, Mode::Infer, &mut tape_i, &mut out_i)
+            .unwrap();
+        assert_eq!(out_i, out);
+        net.forward(&inp, &x, Mode::Train { seed: 3 }, &mut tape_i, &mut out_i)
+            .unwrap();
+        assert_ne!(out_i, out);
+        net.forward(&inp, &x, Mode::Infer, &mut tape_i, &mut out_i)
+            .unwrap();
+        assert_eq!(out_i, out);
+        let mut g = vec![0.0f32; net.layout.total];
+        assert!(net
+            .backward(&inp, &x, &mut tape_i, &out, &mut g, None)
+            .is_err());
     }
+    let (n, k) = (5000, 128);
+    let (full, infer) = (
+        Tape::<f32>::elements_needed(&net.config, n, k),
+        Tape::<f32>::elements_needed_infer(&net.config, n, k),
+    );
+    println!("tape elements for 5 000 vertices: {full} (evaluation), {infer} (inference)");
+    assert!(infer * 2 < full);
     // Backward of Σ features_a ⊙ probe_a.
     let s = shape("shape_a.npz");
     let inp = input_of(&s);

@@ -265,7 +265,7 @@ impl Trainer {
 
     /// The loss of a pair in evaluation mode (no dropout, no update).
     pub fn evaluate(&mut self, a: &TrainShape, b: &TrainShape) -> Result<StepReport> {
-        self.forward_both(a, b, Mode::Eval, Mode::Eval)?;
+        self.forward_both(a, b, Mode::Infer, Mode::Infer)?;
         let o = self.map_layers(a, b, false)?;
         Ok(o)
     }

@@ -55,7 +55,7 @@ pub fn features(
     let x: Vec<f32> = w.iter().map(|&v| v as f32).collect();
     let mut f = vec![0.0f32; n * net.config.c_out];
     let t = Instant::now();
-    net.forward(&input, &x, Mode::Eval, &mut Tape::with_threads(2), &mut f)
+    net.forward(&input, &x, Mode::Infer, &mut Tape::with_threads(2), &mut f)
         .map_err(|e| format!("{name}: {e}"))?;
     let tnet = t.elapsed().as_secs_f64();
     let mut z = NpzWriter::new();

@@ -190,8 +190,13 @@ impl Layout {
 /// Forward mode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
-    /// Inference: no dropout.
+    /// Evaluation: no dropout; the tape keeps every block's activations, so
+    /// [`DiffusionNet::backward`] may follow (deterministic gradients).
     Eval,
+    /// Inference: as [`Mode::Eval`], but the blocks share one set of activation buffers,
+    /// so the tape needs about `1/n_blocks` of the memory (see
+    /// [`Tape::elements_needed_infer`]) and no backward pass can follow.
+    Infer,
     /// Training: dropout masks drawn from this seed (reproducible).
     Train {
         /// Seed of the dropout masks.
@@ -241,13 +246,23 @@ impl<T: NnFloat> Tape<T> {
         }
     }
 
-    /// Elements of memory a tape needs for `n` vertices and `k` eigenpairs (training mode).
+    /// Elements of memory a tape needs for `n` vertices and `k` eigenpairs (training and
+    /// evaluation modes).
     pub fn elements_needed(cfg: &NetConfig, n: usize, k: usize) -> usize {
+        Self::elements_for_blocks(cfg, n, k, cfg.n_blocks)
+    }
+
+    /// Elements of memory a tape needs in [`Mode::Infer`] (one block's activations).
+    pub fn elements_needed_infer(cfg: &NetConfig, n: usize, k: usize) -> usize {
+        Self::elements_for_blocks(cfg, n, k, cfg.n_blocks.min(1))
+    }
+
+    fn elements_for_blocks(cfg: &NetConfig, n: usize, k: usize, blocks: usize) -> usize {
         let c = cfg.width;
         let h: usize = cfg.mlp_hidden.iter().sum();
         let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c).max(c);
         let per_block = 3 * n * c + k * c + 2 * n * c + 2 * n * c + n * h;
-        cfg.n_blocks * per_block
+        blocks * per_block
             + n * c
             + (n * c + 5 * k * c + k * hmax + n * c + 4 * n * c + 3 * n * c + 2 * n * hmax)
             + crate::dense::gemm_req()
@@ -271,12 +286,13 @@ impl<T: NnFloat> Tape<T> {
         self.width
     }
 
-    fn prepare(&mut self, cfg: &NetConfig, n: usize, k: usize) {
+    /// Makes room for `n` vertices and the activations of `blocks` blocks (grows only).
+    fn prepare(&mut self, cfg: &NetConfig, n: usize, k: usize, blocks: usize) {
         let c = cfg.width;
-        if self.blocks.len() != cfg.n_blocks {
-            self.blocks = vec![BlockTape::default(); cfg.n_blocks];
+        if self.blocks.len() < blocks {
+            self.blocks.resize(blocks, BlockTape::default());
         }
-        for b in &mut self.blocks {
+        for b in &mut self.blocks[..blocks] {
             b.prepare(n, k, c, &cfg.mlp_hidden);
         }
         let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c);
@@ -437,7 +453,13 @@ impl<T: NnFloat> DiffusionNet<T> {
             });
         }
         let train = matches!(mode, Mode::Train { .. }) && cfg.dropout > 0.0;
-        tape.prepare(cfg, n, s.k);
+        let infer = mode == Mode::Infer;
+        let blocks = if infer {
+            cfg.n_blocks.min(1)
+        } else {
+            cfg.n_blocks
+        };
+        tape.prepare(cfg, n, s.k, blocks);
         tape.mode = Some(mode);
         let p = &self.params;
         let lay = &self.layout;
@@ -464,9 +486,28 @@ impl<T: NnFloat> DiffusionNet<T> {
         }
         let mut rng = match mode {
             Mode::Train { seed } => Some(Rng::new(seed)),
-            Mode::Eval => None,
+            Mode::Eval | Mode::Infer => None,
         };
         for bi in 0..cfg.n_blocks {
+            if infer {
+                // One block tape for all: the output goes to `x_final` and is copied back
+                // as the next block's input.
+                let bt = &mut tape.blocks[0];
+                block::forward(
+                    s,
+                    p,
+                    &lay.blocks[bi],
+                    c,
+                    bt,
+                    &mut tape.scratch,
+                    None,
+                    &mut tape.x_final,
+                )?;
+                if bi + 1 < cfg.n_blocks {
+                    bt.x[..n * c].copy_from_slice(&tape.x_final[..n * c]);
+                }
+                continue;
+            }
             let (cur, rest) = tape.blocks.split_at_mut(bi + 1);
             let bt = &mut cur[bi];
             let out_buf: &mut [T] = if bi + 1 < cfg.n_blocks {
@@ -553,6 +594,11 @@ impl<T: NnFloat> DiffusionNet<T> {
         let mode = tape.mode.ok_or(Error::InvalidParameter {
             what: "backward called before forward",
         })?;
+        if mode == Mode::Infer {
+            return Err(Error::InvalidParameter {
+                what: "backward after an inference-mode forward (Mode::Infer keeps no activations; use Mode::Eval)",
+            });
+        }
         if tape.n != s.n || input.len() != s.n * self.config.c_in {
             return Err(Error::ShapeMismatch {
                 what: "backward operands (the forward pass's shape and input)",
