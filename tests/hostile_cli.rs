@@ -526,8 +526,9 @@ fn damaged_checkpoint_is_not_resumed() {
         s
     };
     assert_eq!((step_of(&ckpt), step_of(&prev)), ("2".into(), "1".into()));
-    // A clipping bound that is not a positive number is refused, and so is a dropout
-    // probability outside [0, 1): exit status 2 and a message naming the flag.
+    // A clipping bound that is not a positive number is refused, and so are a dropout
+    // probability outside [0, 1), a negative or non-finite loss weight and a zero width:
+    // exit status 2 and a message naming the flag.
     let x = dir.join("x.safetensors");
     let refused = |flag: &str, arg: &str| {
         let r = duofm(&[
@@ -549,6 +550,12 @@ fn damaged_checkpoint_is_not_resumed() {
     for bad in ["1", "-0.1", "NaN"] {
         refused("--dropout", &format!("--dropout={bad}"));
     }
+    for flag in ["--w-c", "--w-q", "--w-bij", "--w-lap"] {
+        for bad in ["-1", "NaN", "inf"] {
+            refused(flag, &format!("{flag}={bad}"));
+        }
+    }
+    refused("--width", "--width=0");
     let r = train("3", true);
     assert_eq!(r.status, 0, "an intact checkpoint resumes: {}", r.stderr);
     let bytes = std::fs::read(&ckpt).unwrap();

@@ -299,6 +299,19 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
         .cache
         .clone()
         .unwrap_or_else(|| args.shapes.join(".duofm-cache"));
+    for (flag, w) in [
+        ("--w-c", args.w_c),
+        ("--w-q", args.w_q),
+        ("--w-bij", args.w_bij),
+        ("--w-lap", args.w_lap),
+    ] {
+        // A negative weight would make the optimiser maximise its term.
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(format!(
+                "{flag} must be a finite weight ≥ 0 (0 turns the term off), not {w}"
+            ));
+        }
+    }
     if !(0.0..1.0).contains(&args.dropout) {
         return Err(format!(
             "--dropout must be a probability in [0, 1), not {}",
