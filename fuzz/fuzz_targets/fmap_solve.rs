@@ -356,6 +356,11 @@ fn check_pair(u: &mut Unstructured) {
         } else {
             0.0
         },
+        w_lap: if u.arbitrary::<bool>().unwrap_or(false) {
+            num(u, 1.0)
+        } else {
+            0.0
+        },
     };
     let d = size(u, 1);
     let (e1, l1, m1, s1, c1) = shape(u, kall, kq);
