@@ -30,6 +30,15 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// The vertex indices of a map file written by `duofm match`.
+fn read_map(path: &Path) -> Vec<usize> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect()
+}
+
 /// Two small closed meshes (162 and 642 vertices).
 fn shapes(d: &Path) -> PathBuf {
     let sd = d.join("shapes");
@@ -185,11 +194,7 @@ fn training_is_reproducible_and_resume_is_exact() {
         "--color-out",
         s(&col),
     ]));
-    let idx: Vec<usize> = std::fs::read_to_string(&map)
-        .unwrap()
-        .lines()
-        .map(|l| l.parse().unwrap())
-        .collect();
+    let idx = read_map(&map);
     assert_eq!(idx.len(), 642);
     assert!(idx.iter().all(|&i| i < 162));
     assert!(std::fs::read(&col).unwrap().starts_with(b"ply"));
@@ -269,11 +274,7 @@ fn width_and_commutativity_options_reach_the_run() {
         "--out",
         s(&map),
     ]));
-    let idx: Vec<usize> = std::fs::read_to_string(&map)
-        .unwrap()
-        .lines()
-        .map(|l| l.parse().unwrap())
-        .collect();
+    let idx = read_map(&map);
     assert_eq!(idx.len(), 162);
     assert!(idx.iter().all(|&i| i < 642));
 
