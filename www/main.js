@@ -8,7 +8,7 @@ import { Viewer, MODES, makeTextureImage } from './viewer.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
-// Vertex limit (as wasm-demo's DEFAULT_MAX_VERTICES): about 16 MB per 1 000 vertices in a
+// Vertex limit (as wasm-demo's DEFAULT_MAX_VERTICES): about 16–19 MB per 1 000 vertices in a
 // worker. Above PARALLEL_LIMIT vertices (both shapes together) one worker prepares both,
 // one after the other: slower, half the peak memory.
 const MAX_VERTICES = parseInt(params.get('maxVertices'), 10) || 60000;

@@ -47,7 +47,7 @@ pub use load::Loaded;
 pub use pipeline::Prepared;
 
 /// Vertex limit of the page unless it asks for another (`?maxVertices=`). Matching needs
-/// about 16 MB per 1 000 vertices in a worker with the shipped model (the network runs in
+/// about 16–19 MB per 1 000 vertices in a worker with the shipped model (the network runs in
 /// inference mode; 36 MB before), so 60 000 vertices stay near 1 GB, well inside wasm32's
 /// 4 GB, with room for a wider model.
 pub const DEFAULT_MAX_VERTICES: u32 = 60_000;
