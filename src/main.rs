@@ -105,7 +105,8 @@ enum Command {
         /// Seed of the initialisation, pair order and dropout masks.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Cache folder for the per-shape precomputations (default: SHAPES/.duofm-cache).
+        /// Cache folder for the per-shape precomputations (default: $XDG_CACHE_HOME/duofm, else
+        /// ~/.cache/duofm; the shapes folder is never written).
         #[arg(long)]
         cache: Option<PathBuf>,
         /// Write a checkpoint every this many steps.
@@ -195,9 +196,20 @@ enum Command {
         /// Refine each map with ZoomOut.
         #[arg(long)]
         zoomout: bool,
-        /// Cache folder for the precomputations (default: SHAPES/.duofm-cache).
+        /// Cache folder for the precomputations (default: $XDG_CACHE_HOME/duofm, else
+        /// ~/.cache/duofm; the shapes folder is never written).
         #[arg(long)]
         cache: Option<PathBuf>,
+    },
+    /// Show where the precomputation cache of `train` and `eval` is and what it holds, or
+    /// empty it.
+    Cache {
+        /// The cache folder (default: $XDG_CACHE_HOME/duofm, else ~/.cache/duofm).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Remove every cache entry (only files named like entries; nothing else).
+        #[arg(long)]
+        clear: bool,
     },
     /// The main job on the bundled default pair: write it, match it with the shipped model,
     /// colour the target, and score the map against the known ground truth.
@@ -291,6 +303,7 @@ fn main() -> ExitCode {
             zoomout,
             cache,
         }),
+        Command::Cache { cache, clear } => cmd::cache(cache.as_deref(), clear),
         Command::Train {
             shapes,
             out,

@@ -344,3 +344,85 @@ fn eval_scores_faust_pairs() {
     assert!(e.is_finite() && e > 0.0 && e < 50.0);
     assert!((0.0..=1.0).contains(&m));
 }
+
+/// Every file under `d` with its bytes, sorted by path: a folder's whole content.
+fn snapshot(d: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut v = Vec::new();
+    let mut stack = vec![d.to_path_buf()];
+    while let Some(p) = stack.pop() {
+        for e in std::fs::read_dir(&p).unwrap() {
+            let e = e.unwrap().path();
+            if e.is_dir() {
+                stack.push(e);
+            } else {
+                v.push((e.clone(), std::fs::read(&e).unwrap()));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// Makes every file under `d`, and `d` itself, read-only (or writable again).
+fn set_readonly(d: &Path, ro: bool) {
+    for p in std::iter::once(d.to_path_buf()).chain(snapshot(d).into_iter().map(|(p, _)| p)) {
+        let mut perm = std::fs::metadata(&p).unwrap().permissions();
+        perm.set_readonly(ro);
+        std::fs::set_permissions(&p, perm).unwrap();
+    }
+}
+
+#[test]
+fn training_leaves_a_read_only_shapes_folder_unchanged() {
+    let d = dir("readonly");
+    let sd = shapes(&d);
+    let before = snapshot(&sd);
+    set_readonly(&sd, true);
+    let xdg = d.join("xdg");
+    let train = |xdg: &Path, out: &str| {
+        Command::new(env!("CARGO_BIN_EXE_duofm"))
+            .args(["train", "--shapes", s(&sd), "--steps", "1"])
+            .args(["--out", s(&d.join(out))])
+            .env("XDG_CACHE_HOME", xdg)
+            .output()
+            .expect("run duofm")
+    };
+    // Without --cache the precomputations go to $XDG_CACHE_HOME/duofm, and the run says so.
+    let o = train(&xdg, "a.safetensors");
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    let cache = xdg.join("duofm");
+    assert!(
+        err.contains(s(&cache)),
+        "the cache's place is not named:\n{err}"
+    );
+    let entries = std::fs::read_dir(&cache).unwrap().count();
+    assert_eq!(entries, 2, "one entry per shape in {}", cache.display());
+    // `duofm cache` finds them, and `--clear` removes them and nothing else.
+    let c = |extra: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_duofm"))
+            .arg("cache")
+            .args(extra)
+            .env("XDG_CACHE_HOME", &xdg)
+            .output()
+            .unwrap();
+        ok(&o);
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    std::fs::write(cache.join("keep.txt"), "not ours").unwrap();
+    assert!(c(&[]).contains("2 entries"), "{}", c(&[]));
+    assert!(c(&["--clear"]).contains("removed 2 entries"));
+    assert_eq!(snapshot(&cache).len(), 1, "only keep.txt is left");
+    // A cache that cannot be written (its parent is a file) does not stop training.
+    let blocked = d.join("file");
+    std::fs::write(&blocked, "x").unwrap();
+    let o = train(&blocked, "b.safetensors");
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("going on without caching"), "{err}");
+    set_readonly(&sd, false);
+    assert!(
+        before == snapshot(&sd),
+        "training wrote into the shapes folder"
+    );
+}

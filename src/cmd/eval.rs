@@ -110,10 +110,8 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
             v
         }
     };
-    let cache = args
-        .cache
-        .clone()
-        .unwrap_or_else(|| args.shapes.join(".duofm-cache"));
+    let cache = crate::cache::resolve(args.cache.as_deref())?;
+    crate::cache::announce(&cache);
     let mut prepared: HashMap<String, Prepared> = HashMap::new();
     for (a, b) in &pairs {
         for nm in [a, b] {

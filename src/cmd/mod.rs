@@ -1,5 +1,6 @@
 //! The subcommands, one file each.
 
+mod cache;
 mod demo;
 mod demo_mesh;
 mod eval;
@@ -9,6 +10,7 @@ mod matching;
 mod operators;
 pub mod train;
 
+pub use cache::cache;
 pub use demo::demo;
 pub use demo_mesh::demo_mesh;
 pub use eval::{eval, EvalArgs};

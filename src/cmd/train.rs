@@ -300,10 +300,7 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
         tau: args.couple_tau,
         ..FmapParams::default()
     };
-    let cache = args
-        .cache
-        .clone()
-        .unwrap_or_else(|| args.shapes.join(".duofm-cache"));
+    let cache = crate::cache::resolve(args.cache.as_deref())?;
     for (flag, w) in [
         ("--w-c", args.w_c),
         ("--w-q", args.w_q),
@@ -330,6 +327,7 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
             args.dropout
         ));
     }
+    crate::cache::announce(&cache);
     let shapes = prepare_shapes(&files, &cache, &fmap)?;
     let net = match &args.init {
         Some(p) => {
