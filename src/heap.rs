@@ -20,8 +20,10 @@
 //! the first step is made at start-up, and every growth is marked as the allocator sees
 //! it. The many blocks under 2 MiB (vectors of a mesh's size, factors, fronts) then come
 //! from huge pages as well: on the 5k-vertex FAUST_r shape `duofm spectrum` takes about
-//! 700 page faults instead of about 10 000 and runs 6–12 % faster (session 11,
-//! BENCHMARKS.md).
+//! 700 page faults instead of about 10 000 and runs 6–12 % faster.
+//!
+//! Under miri the system calls (`madvise`, `sbrk`, `mallopt`) are left out, so the
+//! wrapper's forwarding is what miri checks (`scripts/ci/miri.sh`).
 
 /// The system allocator, with large blocks marked for transparent huge pages (Linux; see
 /// the module docs). Installed as the CLI's global allocator.
@@ -41,36 +43,48 @@ fn advise(p: *mut u8, size: usize) {
     advise_range(p as usize, p as usize + size);
 }
 
+/// The 2 MiB-aligned interior of `[lo, hi)` as `(start, len)`, if it is not empty.
+#[cfg_attr(not(target_os = "linux"), allow(dead_code))]
+fn huge_interior(lo: usize, hi: usize) -> Option<(usize, usize)> {
+    const HUGE: usize = 2 << 20;
+    let start = lo.checked_next_multiple_of(HUGE)?;
+    let end = hi / HUGE * HUGE;
+    (end > start).then(|| (start, end - start))
+}
+
 /// Marks the 2 MiB-aligned interior of `[lo, hi)` for transparent huge pages.
 #[cfg(target_os = "linux")]
 fn advise_range(lo: usize, hi: usize) {
-    const HUGE: usize = 2 << 20;
-    const MADV_HUGEPAGE: i32 = 14;
-    extern "C" {
-        fn madvise(addr: *mut core::ffi::c_void, len: usize, advice: i32) -> i32;
-    }
-    let start = lo.div_ceil(HUGE) * HUGE;
-    let end = hi / HUGE * HUGE;
-    if end > start {
+    let Some((start, len)) = huge_interior(lo, hi) else {
+        return;
+    };
+    #[cfg(not(miri))]
+    {
+        const MADV_HUGEPAGE: i32 = 14;
+        extern "C" {
+            fn madvise(addr: *mut core::ffi::c_void, len: usize, advice: i32) -> i32;
+        }
         // SAFETY: the range lies inside a block just allocated or inside the heap's
         // growth (page-aligned, mapped, owned by this process's allocator); MADV_HUGEPAGE
         // only changes how future faults in it are served, never contents.
         // A failure (e.g. THP disabled) leaves the default, so the result is ignored.
         unsafe {
-            madvise(start as *mut core::ffi::c_void, end - start, MADV_HUGEPAGE);
+            madvise(start as *mut core::ffi::c_void, len, MADV_HUGEPAGE);
         }
     }
+    #[cfg(miri)]
+    let _ = (start, len);
 }
 
 #[cfg(not(target_os = "linux"))]
 fn advise(_: *mut u8, _: usize) {}
 
 /// The program break when last looked at (0 until [`tune`] has run).
-#[cfg(all(target_os = "linux", target_env = "gnu"))]
+#[cfg(all(target_os = "linux", target_env = "gnu", not(miri)))]
 static BRK: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 /// Marks the heap's growth since the last look (glibc grows it with `sbrk`).
-#[cfg(all(target_os = "linux", target_env = "gnu"))]
+#[cfg(all(target_os = "linux", target_env = "gnu", not(miri)))]
 fn advise_growth() {
     use std::sync::atomic::Ordering::Relaxed;
     extern "C" {
@@ -88,7 +102,7 @@ fn advise_growth() {
     }
 }
 
-#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+#[cfg(not(all(target_os = "linux", target_env = "gnu", not(miri))))]
 fn advise_growth() {}
 
 // SAFETY: every call forwards to `System` with the same arguments; `advise` only gives the
@@ -122,7 +136,7 @@ unsafe impl std::alloc::GlobalAlloc for HugePageAlloc {
 
 /// Applies the settings (glibc only; elsewhere nothing to do).
 pub fn tune() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    #[cfg(all(target_os = "linux", target_env = "gnu", not(miri)))]
     {
         // glibc's <malloc.h>.
         const M_TRIM_THRESHOLD: i32 = -1;
@@ -153,6 +167,64 @@ pub fn tune() {
             }
             if after != usize::MAX {
                 BRK.store(after, std::sync::atomic::Ordering::Relaxed);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{huge_interior, HugePageAlloc};
+    use std::alloc::{GlobalAlloc, Layout};
+
+    const M: usize = 2 << 20;
+
+    /// Whether the `n` bytes at `p` all equal `v` (a sample of them under miri, where
+    /// reading 4 MB byte by byte would take minutes).
+    ///
+    /// # Safety
+    /// `p` must be valid for reads of `n` bytes.
+    unsafe fn all_equal(p: *const u8, n: usize, v: u8) -> bool {
+        let step = if cfg!(miri) { 4093 } else { 1 };
+        // SAFETY: as the caller promises.
+        let s = unsafe { std::slice::from_raw_parts(p, n) };
+        s.iter().step_by(step).all(|&b| b == v) && s[n - 1] == v
+    }
+
+    #[test]
+    fn huge_interior_is_the_aligned_middle() {
+        assert_eq!(huge_interior(0, M), Some((0, M)));
+        assert_eq!(huge_interior(1, 3 * M + 5), Some((M, 2 * M)));
+        assert_eq!(huge_interior(1, 2 * M - 1), None);
+        assert_eq!(huge_interior(M, M), None);
+        assert_eq!(huge_interior(usize::MAX - 3, usize::MAX), None);
+    }
+
+    /// Every entry point forwards to the system allocator: blocks below and above the
+    /// huge-page size, zeroed, grown and shrunk in place of their contents. Under miri this
+    /// checks the wrapper for undefined behaviour and leaks.
+    #[test]
+    fn forwards_alloc_realloc_zeroed_and_dealloc() {
+        let a = HugePageAlloc;
+        for (size, align) in [(1, 1), (24, 8), (4096, 64), (M + 8, 16), (2 * M, 4096)] {
+            let l = Layout::from_size_align(size, align).unwrap();
+            // SAFETY: `l` has a non-zero size; each block is used within its layout and
+            // freed once with the layout it has then.
+            unsafe {
+                let z = a.alloc_zeroed(l);
+                assert!(!z.is_null() && (z as usize).is_multiple_of(align));
+                assert!(all_equal(z, size, 0));
+                a.dealloc(z, l);
+                let p = a.alloc(l);
+                assert!(!p.is_null() && (p as usize).is_multiple_of(align));
+                p.write_bytes(0xA5, size);
+                let q = a.realloc(p, l, size * 2 + 1);
+                assert!(!q.is_null());
+                assert!(all_equal(q, size, 0xA5));
+                let l2 = Layout::from_size_align(size * 2 + 1, align).unwrap();
+                let r = a.realloc(q, l2, size.div_ceil(2));
+                assert!(all_equal(r, size.div_ceil(2), 0xA5));
+                a.dealloc(r, Layout::from_size_align(size.div_ceil(2), align).unwrap());
             }
         }
     }

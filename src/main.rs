@@ -8,6 +8,7 @@ mod heap;
 mod load;
 mod npz_out;
 mod pipeline;
+mod report;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -175,6 +176,9 @@ enum Command {
         /// Refine the map with ZoomOut (30 → 100 eigenvectors, step 3).
         #[arg(long)]
         zoomout: bool,
+        /// Print the result and the map's health report as JSON on stdout.
+        #[arg(long)]
+        json: bool,
     },
     /// Score a model on a benchmark: geodesic error ×100 and mirror fraction per pair.
     Eval {
@@ -278,6 +282,7 @@ fn main() -> ExitCode {
             out,
             color_out,
             zoomout,
+            json,
         } => cmd::match_meshes(
             &a,
             &b,
@@ -285,6 +290,7 @@ fn main() -> ExitCode {
             &out,
             color_out.as_deref(),
             zoomout,
+            json,
         ),
         Command::Eval {
             shapes,

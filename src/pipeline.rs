@@ -4,7 +4,7 @@
 
 use duofm_kernel::correspondence::{map_from_fmap, zoomout};
 use duofm_kernel::descriptors::{wks, WksParams};
-use duofm_kernel::fmap::{pair_loss, FmapParams, PairShape};
+use duofm_kernel::fmap::{pair_loss, FmapParams, PairOutput, PairShape};
 use duofm_kernel::io::shape_npz::ShapeData;
 use duofm_kernel::nn::{DiffusionNet, Mode, ShapeInput, Tape};
 use std::path::Path;
@@ -101,6 +101,16 @@ pub fn vertex_map(
     d: usize,
     refine: bool,
 ) -> Result<Vec<usize>, String> {
+    vertex_map_and_fmap(a, b, d, refine).map(|(t, _)| t)
+}
+
+/// [`vertex_map`] and the map layer's output it came from (`C` and the pair's loss terms).
+pub fn vertex_map_and_fmap(
+    a: &Prepared,
+    b: &Prepared,
+    d: usize,
+    refine: bool,
+) -> Result<(Vec<usize>, PairOutput), String> {
     let fm = FmapParams {
         kq: 0,
         ..FmapParams::default()
@@ -137,5 +147,5 @@ pub fn vertex_map(
         )
         .map_err(|e| e.to_string())?;
     }
-    Ok(t)
+    Ok((t, o))
 }

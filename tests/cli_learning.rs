@@ -426,3 +426,81 @@ fn training_leaves_a_read_only_shapes_folder_unchanged() {
         "training wrote into the shapes folder"
     );
 }
+
+/// `duofm match A B --json`: stdout and `MAP.health.json` hold the same report.
+fn match_report(
+    d: &Path,
+    (a, b): (&Path, &Path),
+    model: Option<&Path>,
+    name: &str,
+) -> (serde_json::Value, String) {
+    let map = d.join(format!("{name}.txt"));
+    let mut args = vec!["match", s(a), s(b), "--out", s(&map), "--json"];
+    if let Some(m) = model {
+        args.extend(["--model", s(m)]);
+    }
+    let o = duofm(&args);
+    ok(&o);
+    let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let file: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join(format!("{name}.txt.health.json"))).unwrap())
+            .unwrap();
+    assert_eq!(out["health"], file, "stdout and the file disagree");
+    assert_eq!(out["map"], s(&map));
+    for k in [
+        "orientation_kept",
+        "mirrored",
+        "collapsed",
+        "coverage",
+        "jumps",
+    ] {
+        let x = file[k].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&x), "{k} = {x}");
+    }
+    for k in ["stretch_median", "loss_c", "loss_lap"] {
+        assert!(file[k].as_f64().unwrap() >= 0.0, "{k}");
+    }
+    (file, String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+#[test]
+fn every_match_reports_its_health() {
+    let d = dir("health");
+    let sd = shapes(&d);
+    let (a, b) = (sd.join("a.off"), sd.join("b.off"));
+    let c = d.join("c.off");
+    ok(&duofm(&["demo-mesh", "--level", "4", "--out", s(&c)]));
+    // The shipped model matches the demo mesh to a finer copy of itself (642 → 2 562
+    // vertices): healthy, although it can reach only a quarter of the target's vertices.
+    // (A map name with a quote and a backslash tests the JSON's string escapes.)
+    let (h, err) = match_report(&d, (&b, &c), None, "good \"q\" \\");
+    assert!(err.contains("duofm: health: orientation kept"), "{err}");
+    assert_eq!(h["ok"], true, "{h}");
+    assert!(h["mirrored"].as_f64().unwrap() < 0.1, "{h}");
+    assert!(!err.contains("warning"), "{err}");
+    // A network that was never trained, from the finer mesh to the coarsest (642 → 162),
+    // tears the map apart, and the report says so.
+    let npz = d.join("b.npz");
+    ok(&duofm(&["spectrum", s(&b), "--out", s(&npz)]));
+    let init = d.join("init.safetensors");
+    ok(&duofm(&[
+        "features",
+        s(&npz),
+        "--out",
+        s(&d.join("f.npz")),
+        "--seed",
+        "3",
+        "--save-init",
+        s(&init),
+    ]));
+    let (h, err) = match_report(&d, (&b, &a), Some(&init), "random");
+    assert_eq!(h["ok"], false, "{h}");
+    let w = h["warnings"].as_array().unwrap();
+    assert!(!w.is_empty());
+    for w in w {
+        assert!(
+            err.contains(&format!("duofm: warning: {}", w.as_str().unwrap())),
+            "{err}"
+        );
+    }
+}

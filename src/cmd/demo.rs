@@ -24,7 +24,7 @@ pub fn demo(out_dir: &Path, level: u32, model: Option<&Path>, zoomout: bool) -> 
     }
     let map = out_dir.join("map.txt");
     let colored = out_dir.join("demo_b_colored.ply");
-    match_meshes(&pa, &pb, model, &map, Some(&colored), zoomout)?;
+    match_meshes(&pa, &pb, model, &map, Some(&colored), zoomout, false)?;
     let t12: Vec<usize> = std::fs::read_to_string(&map)
         .map_err(|e| e.to_string())?
         .lines()

@@ -6,7 +6,8 @@
 
 use crate::cache::precomputed;
 use crate::cmd::train::mesh_files;
-use crate::pipeline::{load_model, prepare, vertex_map, Prepared};
+use crate::pipeline::{load_model, prepare, vertex_map_and_fmap, Prepared};
+use crate::report::Report;
 use duofm_kernel::correspondence::{
     geodesic_errors, geodesic_matrix, mirror_fraction, parse_vts, DistanceMatrix, EdgeGraph,
 };
@@ -146,7 +147,8 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
         }
         let dm = &current.as_ref().unwrap().1;
         let mut dist = DistanceMatrix::new(dm, pb.data.n()).map_err(|e| e.to_string())?;
-        let t12 = vertex_map(pa, pb, net.config.c_out, args.zoomout)?;
+        let (t12, fmap) = vertex_map_and_fmap(pa, pb, net.config.c_out, args.zoomout)?;
+        let report = Report::new(&pa.data, &pb.data, &t12, &fmap)?;
         let vts1 = read_vts(&args.corres, a, ".vts", pa)?
             .ok_or(format!("{}: no {a}.vts", args.corres.display()))?;
         let vts2 = read_vts(&args.corres, b, ".vts", pb)?
@@ -163,7 +165,7 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
             ),
             None => None,
         };
-        rows.push((pi, 100.0 * mean, mirror));
+        rows.push((pi, 100.0 * mean, mirror, report));
         eprint!("\rduofm: evaluated {}/{} pairs", done + 1, pairs.len());
     }
     eprintln!();
@@ -172,16 +174,24 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
     let mirrors: Vec<f64> = rows.iter().filter_map(|r| r.2).collect();
     let mean_mirror =
         (!mirrors.is_empty()).then(|| mirrors.iter().sum::<f64>() / mirrors.len() as f64);
+    let flagged = rows.iter().filter(|r| !r.3.ok()).count();
+    let worst = rows.iter().map(|r| r.1).fold(0.0f64, f64::max);
     if args.json {
         let per: Vec<serde_json::Value> = rows
             .iter()
-            .map(|(pi, e, m)| serde_json::json!({"source": pairs[*pi].0, "target": pairs[*pi].1, "error_x100": e, "mirror_fraction": m}))
+            .map(|(pi, e, m, r)| {
+                let health: serde_json::Value =
+                    serde_json::from_str(&r.to_json()).unwrap_or(serde_json::Value::Null);
+                serde_json::json!({"source": pairs[*pi].0, "target": pairs[*pi].1, "error_x100": e, "mirror_fraction": m, "health": health})
+            })
             .collect();
         let out = serde_json::json!({
             "pairs": per,
             "mean_error_x100": mean_err,
             "mean_mirror_fraction": mean_mirror,
             "n_pairs": rows.len(),
+            "n_flagged": flagged,
+            "worst_error_x100": worst,
             "zoomout": args.zoomout,
         });
         println!(
@@ -189,15 +199,19 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
             serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
         );
     } else {
-        println!("source\ttarget\terror_x100\tmirror_fraction");
-        for (pi, e, m) in &rows {
+        println!("source\ttarget\terror_x100\tmirror_fraction\thealth");
+        for (pi, e, m, r) in &rows {
             let ms = m.map(|m| format!("{m:.4}")).unwrap_or_else(|| "-".into());
-            println!("{}\t{}\t{e:.3}\t{ms}", pairs[*pi].0, pairs[*pi].1);
+            let hs = if r.ok() { "ok" } else { "flagged" };
+            println!("{}\t{}\t{e:.3}\t{ms}\t{hs}", pairs[*pi].0, pairs[*pi].1);
         }
         let ms = mean_mirror
             .map(|m| format!("{m:.4}"))
             .unwrap_or_else(|| "-".into());
-        println!("mean ({} pairs)\t\t{mean_err:.3}\t{ms}", rows.len());
+        println!(
+            "mean ({} pairs)\t\t{mean_err:.3}\t{ms}\t{flagged} flagged",
+            rows.len()
+        );
     }
     eprintln!(
         "duofm: evaluated {} pairs in {:.1} s",

@@ -1,4 +1,8 @@
-//! `duofm match A B [--model M] --out MAP.txt [--color-out B_colored.ply] [--zoomout]`.
+//! `duofm match A B [--model M] --out MAP.txt [--color-out B_colored.ply] [--zoomout]
+//! [--json]`.
+//!
+//! Every match comes with its health report (`crate::report`): printed on stderr, written
+//! beside the map as `MAP.txt.health.json`, and part of `--json`'s output on stdout.
 //!
 //! Writes one 0-based vertex index of B's file per vertex of A's file, in A's file order,
 //! whatever the clean-up changed inside (a vertex the clean-up dropped takes the match of
@@ -6,7 +10,8 @@
 //! fine: matching needs only the Laplacian basis, not the complex one.
 
 use crate::load::{load, Loaded};
-use crate::pipeline::{load_model, prepare, vertex_map, Prepared};
+use crate::pipeline::{load_model, prepare, vertex_map, vertex_map_and_fmap, Prepared};
+use crate::report::Report;
 use duofm_kernel::io::write_ply;
 use duofm_kernel::precompute::precompute;
 use std::fmt::Write as _;
@@ -84,6 +89,7 @@ pub fn match_meshes(
     out: &Path,
     color_out: Option<&Path>,
     refine: bool,
+    json: bool,
 ) -> Result<(), String> {
     let t0 = Instant::now();
     let net = load_model(model)?;
@@ -91,8 +97,9 @@ pub fn match_meshes(
     let (lb, pb, tb) = prepared(b, &net)?;
     let t = Instant::now();
     let d = net.config.c_out;
-    let t12 = vertex_map(&pa, &pb, d, refine)?;
+    let (t12, fmap) = vertex_map_and_fmap(&pa, &pb, d, refine)?;
     let tmap = t.elapsed().as_secs_f64();
+    let report = Report::new(&pa.data, &pb.data, &t12, &fmap)?;
     let fa = file_to_clean(&la);
     let mut text = String::with_capacity(fa.len() * 6);
     for &c in &fa {
@@ -108,15 +115,35 @@ pub fn match_meshes(
         let bytes = write_ply(&lb.read.mesh, Some(&colors)).map_err(|e| e.to_string())?;
         std::fs::write(co, bytes).map_err(|e| format!("cannot write {}: {e}", co.display()))?;
     }
+    let health_path = {
+        let mut p = out.as_os_str().to_owned();
+        p.push(".health.json");
+        std::path::PathBuf::from(p)
+    };
+    std::fs::write(&health_path, report.to_json() + "\n")
+        .map_err(|e| format!("cannot write {}: {e}", health_path.display()))?;
+    let total = t0.elapsed().as_secs_f64();
     eprintln!(
-        "duofm: matched {} ({} vertices) -> {} ({} vertices){}: {} (total {:.2} s: source {ta:.2} s, target {tb:.2} s, map {tmap:.2} s)",
+        "duofm: matched {} ({} vertices) -> {} ({} vertices){}: {} (total {total:.2} s: source {ta:.2} s, target {tb:.2} s, map {tmap:.2} s)",
         a.display(),
         la.read.mesh.n_vertices(),
         b.display(),
         lb.read.mesh.n_vertices(),
         if refine { " with ZoomOut" } else { "" },
         out.display(),
-        t0.elapsed().as_secs_f64()
     );
+    eprintln!("duofm: health: {}", report.summary());
+    for w in &report.warnings {
+        eprintln!("duofm: warning: {w}");
+    }
+    if json {
+        println!(
+            "{{\"map\":{},\"source_vertices\":{},\"target_vertices\":{},\"zoomout\":{refine},\"seconds\":{{\"total\":{total},\"source\":{ta},\"target\":{tb},\"map\":{tmap}}},\"health\":{}}}",
+            crate::report::json_string(&out.display().to_string()),
+            la.read.mesh.n_vertices(),
+            lb.read.mesh.n_vertices(),
+            report.to_json()
+        );
+    }
     Ok(())
 }

@@ -27,6 +27,9 @@ mod matching;
 #[allow(dead_code)]
 #[path = "../../src/pipeline.rs"]
 mod pipeline;
+#[allow(dead_code)]
+#[path = "../../src/report.rs"]
+mod report;
 
 pub mod codec;
 pub mod default_pair;

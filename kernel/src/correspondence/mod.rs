@@ -7,6 +7,8 @@
 //! - [`geodesic`]: exact Dijkstra distances on a mesh's edge graph (Euclidean edge
 //!   lengths), one source at a time into caller memory, or a whole distance matrix;
 //! - [`vts`]: the `.vts` ground-truth files (one 1-based vertex index per template point);
+//! - [`health`]: a map's health without ground truth (orientation kept, coverage,
+//!   continuity);
 //! - [`geodesic_error`]: the benchmark score (digest §5): per-template-point geodesic
 //!   error divided by `sqrt(area₂)`, its mean, and the fraction of template points sent to
 //!   the mirror-symmetric side.
@@ -18,6 +20,7 @@
 pub mod extract;
 pub mod geodesic;
 pub mod geodesic_error;
+pub mod health;
 pub mod kd_tree;
 pub mod vts;
 
@@ -27,5 +30,6 @@ pub use geodesic_error::{
     geodesic_errors, mirror_fraction, DijkstraOracle, DistanceMatrix, DistanceOracle, FnOracle,
     MirrorReport,
 };
+pub use health::{map_health, MapHealth};
 pub use kd_tree::{squared_distance, KdTree, Nearest, DEFAULT_LEAF_SIZE};
 pub use vts::parse_vts;

@@ -901,9 +901,15 @@ mod tests {
     /// counts off the 8-row tiles and the row chunks.
     #[test]
     fn project_and_subtract_match_the_definition() {
-        for &n in &[1usize, 7, 8, 300, 517] {
-            for &p in &[0usize, 1, 5, 8, 13] {
-                for &b in &[1usize, 2, 3, 4, 5] {
+        // Under miri, fewer cases that still cross a tile edge and a row chunk (CHUNK = 256).
+        let (ns, ps, bs): (&[usize], &[usize], &[usize]) = if cfg!(miri) {
+            (&[1, 7, 261], &[0, 1, 5, 13], &[1, 4, 5])
+        } else {
+            (&[1, 7, 8, 300, 517], &[0, 1, 5, 8, 13], &[1, 2, 3, 4, 5])
+        };
+        for &n in ns {
+            for &p in ps {
+                for &b in bs {
                     let v = data(p * n, 1 + n as u64);
                     let x = data(b * n, 7 + p as u64);
                     let mut h = alloc::vec![0.0; p * b];
