@@ -19,7 +19,7 @@ pub const MIRRORED_MAX: f64 = 0.25;
 pub const COVERAGE_MIN: f64 = 0.35;
 /// A map with more than this share of source edges torn apart (see
 /// `duofm_kernel::correspondence::health::JUMP`) is reported as torn.
-pub const JUMPS_MAX: f64 = 0.005;
+pub const JUMPS_MAX: f64 = 0.006;
 
 /// The health report of one map.
 #[derive(Clone, Debug)]

@@ -7,7 +7,8 @@
 # against the table-driven definition runs in `cargo test`.
 #
 # Under miri, `is_x86_feature_detected!` reports the compile-time target features only, so the
-# kernel tests run once as built (portable kernels) and once with +avx2,+fma (the SIMD kernels).
+# kernel tests are built with +avx2,+fma: the GEMM tests then run every available micro-kernel
+# (AVX2+FMA and portable), and the Lanczos tests the AVX2/FMA kernels and the portable ones.
 # libm's x86-64 `sqrt` is inline assembly that miri cannot run: the `soft-float` feature.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -20,10 +21,7 @@ cargo +nightly miri setup
 KERNEL_TESTS=(dense::gemm eigen::kernels nn::spmm
   sparse::ldlt::tests::indefinite sparse::ldlt::tests::real_definite)
 
-echo "== miri: kernel, portable kernels"
-cargo +nightly miri test -p duofm-kernel --features soft-float --lib -- "${KERNEL_TESTS[@]}"
-
-echo "== miri: kernel, AVX2+FMA kernels"
+echo "== miri: kernel (AVX2+FMA and portable kernels)"
 RUSTFLAGS="-Ctarget-feature=+avx2,+fma" CARGO_TARGET_DIR=target/miri-avx2 \
   cargo +nightly miri test -p duofm-kernel --features soft-float --lib -- "${KERNEL_TESTS[@]}"
 
