@@ -6,6 +6,7 @@ mod cache;
 mod cmd;
 mod heap;
 mod load;
+mod multires;
 mod npz_out;
 mod pipeline;
 mod report;
@@ -179,6 +180,10 @@ enum Command {
         /// Print the result and the map's health report as JSON on stdout.
         #[arg(long)]
         json: bool,
+        /// Working resolution: a mesh with more than ten times this many vertices is simplified
+        /// to it, matched there, and the map brought back to every vertex (0: never).
+        #[arg(long, default_value_t = 5000)]
+        working_vertices: usize,
     },
     /// Score a model on a benchmark: geodesic error ×100 and mirror fraction per pair.
     Eval {
@@ -283,14 +288,18 @@ fn main() -> ExitCode {
             color_out,
             zoomout,
             json,
+            working_vertices,
         } => cmd::match_meshes(
             &a,
             &b,
-            model.as_deref(),
             &out,
-            color_out.as_deref(),
-            zoomout,
-            json,
+            &cmd::MatchOptions {
+                model: model.as_deref(),
+                color_out: color_out.as_deref(),
+                refine: zoomout,
+                json,
+                working: working_vertices,
+            },
         ),
         Command::Eval {
             shapes,

@@ -504,3 +504,55 @@ fn every_match_reports_its_health() {
         );
     }
 }
+
+#[test]
+fn large_meshes_are_simplified_matched_and_lifted_back() {
+    // A 10 242-vertex mesh against itself with a working resolution of 500 (meshes above
+    // 5 000 vertices are simplified): one index per vertex of the full mesh, and since both
+    // sides are the same mesh, nearly every vertex lands on or next to itself.
+    let d = dir("multires");
+    let m = d.join("m.off");
+    ok(&duofm(&["demo-mesh", "--level", "5", "--out", s(&m)]));
+    let map = d.join("map.txt");
+    let o = duofm(&[
+        "match",
+        s(&m),
+        s(&m),
+        "--out",
+        s(&map),
+        "--working-vertices",
+        "500",
+        "--json",
+    ]);
+    ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["working_vertices"], serde_json::json!([500, 500]));
+    let t = read_map(&map);
+    assert_eq!(t.len(), 10242);
+    let mesh = common::read(&m).mesh;
+    let p = mesh.vertices();
+    let edge = 4.0 * (4.0 * std::f64::consts::PI / 20480.0).sqrt();
+    let near = (0..t.len())
+        .filter(|&i| {
+            let q = p[t[i]];
+            ((0..3).map(|c| (q[c] - p[i][c]).powi(2)).sum::<f64>()).sqrt() < edge
+        })
+        .count();
+    assert!(
+        near as f64 > 0.95 * t.len() as f64,
+        "{near} of {} near",
+        t.len()
+    );
+    // With the working resolution off, the full mesh is matched as it is: the identity.
+    let o = duofm(&[
+        "match",
+        s(&m),
+        s(&m),
+        "--out",
+        s(&map),
+        "--working-vertices",
+        "0",
+    ]);
+    ok(&o);
+    assert!(read_map(&map).iter().enumerate().all(|(i, &j)| i == j));
+}

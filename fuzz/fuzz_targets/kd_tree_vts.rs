@@ -6,10 +6,12 @@
 //!   ≤ 64 points, duplicates, coordinates up to `MAX`, NaN/∞ → an error naming a row):
 //!   every query (NaN → error) gets exactly the brute-force answer under
 //!   `squared_distance` (lowest index among ties), through `nearest`, `nearest_all` and
-//!   `nearest_all_with_distances` alike.
+//!   `nearest_all_with_distances` alike, and (in `f64`) `nearest_exact`, the blocked
+//!   products with their `f64` re-check, gives the same answers.
 #![no_main]
 use arbitrary::Unstructured;
 use duofm_kernel::correspondence::kd_tree::{squared_distance, KdTree};
+use duofm_kernel::correspondence::nearest_exact;
 use duofm_kernel::correspondence::vts::parse_vts;
 use duofm_kernel::scalar::Real;
 use duofm_kernel::Error;
@@ -103,6 +105,13 @@ fn tree_case<T: Real>(u: &mut Unstructured) {
                 let (d, i) = w.unwrap();
                 assert_eq!(out[r], i);
                 assert_eq!(d2[r].to_f64().to_bits(), d.to_f64().to_bits());
+            }
+            if core::mem::size_of::<T>() == 8 {
+                let p64: Vec<f64> = pts.iter().map(|x| x.to_f64()).collect();
+                let q64: Vec<f64> = qs.iter().map(|x| x.to_f64()).collect();
+                let mut ex = vec![usize::MAX; nq];
+                nearest_exact(&q64, &p64, dim, &mut ex).unwrap();
+                assert_eq!(ex, out, "nearest_exact vs the tree for {qs:?} in {pts:?}");
             }
         }
     }

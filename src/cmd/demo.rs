@@ -5,7 +5,7 @@
 //! (`demo_b_colored.ply`), and scores the map against the known ground truth (the identity):
 //! mean geodesic error on the unit-area target, ×100, as the benchmarks report it.
 
-use crate::cmd::match_meshes;
+use crate::cmd::{match_meshes, MatchOptions};
 use duofm_kernel::correspondence::{geodesic_errors, geodesic_matrix, DistanceMatrix, EdgeGraph};
 use duofm_kernel::io::write_off;
 use duofm_kernel::mesh::shapes::demo_pair;
@@ -24,7 +24,18 @@ pub fn demo(out_dir: &Path, level: u32, model: Option<&Path>, zoomout: bool) -> 
     }
     let map = out_dir.join("map.txt");
     let colored = out_dir.join("demo_b_colored.ply");
-    match_meshes(&pa, &pb, model, &map, Some(&colored), zoomout, false)?;
+    match_meshes(
+        &pa,
+        &pb,
+        &map,
+        &MatchOptions {
+            model,
+            color_out: Some(&colored),
+            refine: zoomout,
+            json: false,
+            working: crate::multires::WORKING_VERTICES,
+        },
+    )?;
     let t12: Vec<usize> = std::fs::read_to_string(&map)
         .map_err(|e| e.to_string())?
         .lines()

@@ -10,9 +10,11 @@
 //! fine: matching needs only the Laplacian basis, not the complex one.
 
 use crate::load::{load, Loaded};
-use crate::pipeline::{load_model, prepare, vertex_map, vertex_map_and_fmap, Prepared};
+use crate::multires::{lift, working_mesh};
+use crate::pipeline::{load_model, prepare, vertex_map_and_fmap, Prepared};
 use crate::report::Report;
 use duofm_kernel::io::write_ply;
+use duofm_kernel::mesh::{Simplified, TriMesh};
 use duofm_kernel::precompute::precompute;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -44,15 +46,79 @@ pub fn file_to_clean(l: &Loaded) -> Vec<usize> {
         .collect()
 }
 
-fn prepared(
+/// A mesh read, cleaned and normalised, its working mesh (its simplification when it is
+/// larger than the working resolution), and the working mesh prepared for matching.
+struct Side {
+    loaded: Loaded,
+    simplified: Option<Simplified>,
+    prepared: Prepared,
+    seconds: f64,
+}
+
+/// Reads, cleans, normalises and (when it is large) simplifies one mesh.
+fn load_working(
     path: &Path,
+    working: usize,
+) -> Result<(Loaded, Option<TriMesh>, Option<Simplified>), String> {
+    let loaded = load(path, true)?;
+    let (coarse, simplified) =
+        working_mesh(&loaded.mesh, working).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((loaded, coarse, simplified))
+}
+
+/// Both sides: reading and simplifying on two threads (natively; one after the other in a
+/// browser, which has no threads here), then the spectra and the network one after the
+/// other (each uses both threads).
+fn prepared_pair(
+    a: &Path,
+    b: &Path,
     net: &duofm_kernel::nn::DiffusionNet<f32>,
-) -> Result<(Loaded, Prepared, f64), String> {
+    working: usize,
+) -> Result<(Side, Side), String> {
     let t = Instant::now();
-    let l = load(path, true)?;
-    let d = precompute(&l.mesh, 128, 0).map_err(|e| format!("{}: {e}", path.display()))?;
-    let p = prepare(net, d, &path.display().to_string())?;
-    Ok((l, p, t.elapsed().as_secs_f64()))
+    #[cfg(not(target_arch = "wasm32"))]
+    let (ra, rb) = std::thread::scope(|s| {
+        let hb = s.spawn(|| load_working(b, working));
+        let ra = load_working(a, working);
+        (
+            ra,
+            hb.join()
+                .unwrap_or_else(|_| Err("reader thread panicked".into())),
+        )
+    });
+    #[cfg(target_arch = "wasm32")]
+    let (ra, rb) = (load_working(a, working), load_working(b, working));
+    let t_read = t.elapsed().as_secs_f64() / 2.0;
+    let finish =
+        |path: &Path,
+         (loaded, coarse, simplified): (Loaded, Option<TriMesh>, Option<Simplified>)| {
+            let t = Instant::now();
+            let name = path.display();
+            let mesh = coarse.as_ref().unwrap_or(&loaded.mesh);
+            let d = precompute(mesh, 128, 0).map_err(|e| format!("{name}: {e}"))?;
+            let prepared = prepare(net, d, &name.to_string())?;
+            Ok::<Side, String>(Side {
+                loaded,
+                simplified,
+                prepared,
+                seconds: t_read + t.elapsed().as_secs_f64(),
+            })
+        };
+    Ok((finish(a, ra?)?, finish(b, rb?)?))
+}
+
+/// The options of `duofm match` beside its two meshes and its output.
+pub struct MatchOptions<'a> {
+    /// Model weights (`None`: the shipped model).
+    pub model: Option<&'a Path>,
+    /// Where to write the target coloured by the source's colours.
+    pub color_out: Option<&'a Path>,
+    /// Refine with ZoomOut.
+    pub refine: bool,
+    /// Print the result and the health report as JSON on stdout.
+    pub json: bool,
+    /// The working resolution (`crate::multires`; 0: always the full meshes).
+    pub working: usize,
 }
 
 /// A smooth colour of a mesh's coordinates (each axis of the bounding box to one channel).
@@ -82,25 +148,26 @@ pub fn coordinate_colors(v: &[[f64; 3]]) -> Vec<[u8; 3]> {
 }
 
 /// Runs `duofm match`.
-pub fn match_meshes(
-    a: &Path,
-    b: &Path,
-    model: Option<&Path>,
-    out: &Path,
-    color_out: Option<&Path>,
-    refine: bool,
-    json: bool,
-) -> Result<(), String> {
+pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<(), String> {
     let t0 = Instant::now();
-    let net = load_model(model)?;
-    let (la, pa, ta) = prepared(a, &net)?;
-    let (lb, pb, tb) = prepared(b, &net)?;
+    let (color_out, refine, json) = (o.color_out, o.refine, o.json);
+    let net = load_model(o.model)?;
+    let (sa, sb) = prepared_pair(a, b, &net, o.working)?;
+    let (la, pa, ta) = (&sa.loaded, &sa.prepared, sa.seconds);
+    let (lb, pb, tb) = (&sb.loaded, &sb.prepared, sb.seconds);
     let t = Instant::now();
     let d = net.config.c_out;
-    let (t12, fmap) = vertex_map_and_fmap(&pa, &pb, d, refine)?;
+    let (tc, fmap) = vertex_map_and_fmap(pa, pb, d, refine)?;
+    let report = Report::new(&pa.data, &pb.data, &tc, &fmap)?;
+    let t12 = lift(
+        &la.mesh,
+        sa.simplified.as_ref(),
+        &lb.mesh,
+        sb.simplified.as_ref(),
+        &tc,
+    )?;
     let tmap = t.elapsed().as_secs_f64();
-    let report = Report::new(&pa.data, &pb.data, &t12, &fmap)?;
-    let fa = file_to_clean(&la);
+    let fa = file_to_clean(la);
     let mut text = String::with_capacity(fa.len() * 6);
     for &c in &fa {
         let _ = writeln!(text, "{}", lb.report.vertex_map[t12[c]]);
@@ -108,9 +175,16 @@ pub fn match_meshes(
     std::fs::write(out, text).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     if let Some(co) = color_out {
         // B's vertices take the colour of the A vertex matched to them (the map B → A).
-        let t21 = vertex_map(&pb, &pa, d, refine)?;
+        let (tc21, _) = vertex_map_and_fmap(pb, pa, d, refine)?;
+        let t21 = lift(
+            &lb.mesh,
+            sb.simplified.as_ref(),
+            &la.mesh,
+            sa.simplified.as_ref(),
+            &tc21,
+        )?;
         let ca = coordinate_colors(la.mesh.vertices());
-        let fb = file_to_clean(&lb);
+        let fb = file_to_clean(lb);
         let colors: Vec<[u8; 3]> = fb.iter().map(|&c| ca[t21[c]]).collect();
         let bytes = write_ply(&lb.read.mesh, Some(&colors)).map_err(|e| e.to_string())?;
         std::fs::write(co, bytes).map_err(|e| format!("cannot write {}: {e}", co.display()))?;
@@ -132,13 +206,19 @@ pub fn match_meshes(
         if refine { " with ZoomOut" } else { "" },
         out.display(),
     );
+    let (wa, wb) = (pa.data.n(), pb.data.n());
+    if sa.simplified.is_some() || sb.simplified.is_some() {
+        eprintln!(
+            "duofm: matched at the working resolution ({wa} and {wb} vertices; simplified and lifted back)"
+        );
+    }
     eprintln!("duofm: health: {}", report.summary());
     for w in &report.warnings {
         eprintln!("duofm: warning: {w}");
     }
     if json {
         println!(
-            "{{\"map\":{},\"source_vertices\":{},\"target_vertices\":{},\"zoomout\":{refine},\"seconds\":{{\"total\":{total},\"source\":{ta},\"target\":{tb},\"map\":{tmap}}},\"health\":{}}}",
+            "{{\"map\":{},\"source_vertices\":{},\"target_vertices\":{},\"working_vertices\":[{wa},{wb}],\"zoomout\":{refine},\"seconds\":{{\"total\":{total},\"source\":{ta},\"target\":{tb},\"map\":{tmap}}},\"health\":{}}}",
             crate::report::json_string(&out.display().to_string()),
             la.read.mesh.n_vertices(),
             lb.read.mesh.n_vertices(),

@@ -16,6 +16,6 @@ pub use demo_mesh::demo_mesh;
 pub use eval::{eval, EvalArgs};
 pub use features::features;
 pub use info::info;
-pub use matching::match_meshes;
+pub use matching::{match_meshes, MatchOptions};
 pub use operators::{operators, precompute_npz};
 pub use train::{train, TrainArgs};

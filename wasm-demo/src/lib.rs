@@ -25,6 +25,9 @@ mod load;
 #[path = "../../src/cmd/matching.rs"]
 mod matching;
 #[allow(dead_code)]
+#[path = "../../src/multires.rs"]
+mod multires;
+#[allow(dead_code)]
 #[path = "../../src/pipeline.rs"]
 mod pipeline;
 #[allow(dead_code)]

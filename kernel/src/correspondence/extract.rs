@@ -3,7 +3,8 @@
 //!
 //! With `C` (`k × k`) taking coefficients on shape 1 to shape 2 (`Φ₂ C ≈ Π₂₁ Φ₁`), DUO-FM
 //! sends each source vertex `x` to the target vertex whose row of `Φ₂[:, :k] C` is nearest
-//! to `Φ₁[x, :k]` ([`map_from_fmap`], exact k-d tree).
+//! to `Φ₁[x, :k]` ([`map_from_fmap`]; the search is exact, by blocked products with an `f64`
+//! re-check, [`nearest_exact`], the same answer as a k-d tree in a fraction of its time).
 //!
 //! ZoomOut ([`zoomout`]) alternates, for `k = k_init, k_init + step, …, k_final`:
 //! `C₂₁ = Φ₁[:, :k]ᵀ M₁ Φ₂[T₁₂, :k]` (the pull-back of the target basis through the current
@@ -19,7 +20,7 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use crate::correspondence::kd_tree::KdTree;
+use crate::correspondence::nearest::nearest_exact;
 use crate::dense::{gemm, gemm_req, MatMut, MatRef};
 use crate::error::{Error, Result};
 
@@ -71,9 +72,8 @@ pub fn map_from_fmap(
         MatMut::row_major(&mut emb, n2, k)?,
         &mut work,
     )?;
-    let tree = KdTree::new(&emb, k)?;
     let mut t12 = vec![0usize; n1];
-    tree.nearest_all(&q, &mut t12)?;
+    nearest_exact(&q, &emb, k, &mut t12)?;
     Ok(t12)
 }
 

@@ -3,6 +3,8 @@
 //! - [`kd_tree`]: an exact k-d tree for nearest neighbours in `d` dimensions (`d = 50` is
 //!   the main use: DUO-FM turns a functional map into a vertex map by querying the rows of
 //!   `Φ1[:, :50]` against those of `Φ2[:, :50]·C`, digest §4e);
+//! - [`nearest`]: exact nearest neighbours in high dimension by blocked `f32` products with
+//!   an `f64` re-check of close calls (the map extraction's search);
 //! - [`extract`]: vertex maps from functional maps, and ZoomOut refinement;
 //! - [`geodesic`]: exact Dijkstra distances on a mesh's edge graph (Euclidean edge
 //!   lengths), one source at a time into caller memory, or a whole distance matrix;
@@ -22,6 +24,7 @@ pub mod geodesic;
 pub mod geodesic_error;
 pub mod health;
 pub mod kd_tree;
+pub mod nearest;
 pub mod vts;
 
 pub use extract::{map_from_fmap, nearest_rows, zoomout};
@@ -32,4 +35,5 @@ pub use geodesic_error::{
 };
 pub use health::{map_health, MapHealth};
 pub use kd_tree::{squared_distance, KdTree, Nearest, DEFAULT_LEAF_SIZE};
+pub use nearest::nearest_exact;
 pub use vts::parse_vts;

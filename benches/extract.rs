@@ -1,0 +1,62 @@
+//! The map extraction's nearest-neighbour search side by side: the exact k-d tree against
+//! the blocked products with an `f64` re-check (`correspondence::nearest_exact`), on the
+//! spectral embeddings of two real shapes (the rows of `Φ₁[:, :k]` queried against those of
+//! `Φ₂[:, :k]`), and a check that both give the same map.
+//!
+//! `cargo bench --bench extract -- A.npz B.npz [K] [ROUNDS]` (the `.npz` of `duofm spectrum`;
+//! defaults K = 50, ROUNDS = 3; the medians are printed).
+
+use duofm_kernel::correspondence::{nearest_exact, KdTree};
+use duofm_kernel::io::shape_npz::ShapeData;
+use std::time::Instant;
+
+fn leading(d: &ShapeData, k: usize) -> Vec<f64> {
+    let (n, ld) = (d.n(), d.evals.len());
+    (0..n)
+        .flat_map(|i| d.evecs[i * ld..i * ld + k].iter().copied())
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    if args.len() < 2 {
+        eprintln!("usage: cargo bench --bench extract -- A.npz B.npz [K] [ROUNDS]");
+        std::process::exit(2);
+    }
+    let load = |p: &str| {
+        let b = std::fs::read(p).unwrap_or_else(|e| panic!("{p}: {e}"));
+        ShapeData::from_npz(&b).unwrap_or_else(|e| panic!("{p}: {e}"))
+    };
+    let (a, b) = (load(&args[0]), load(&args[1]));
+    let k: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(50);
+    let rounds: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(3);
+    let (q, p) = (leading(&a, k), leading(&b, k));
+    println!("{} queries, {} points, {k} dimensions", a.n(), b.n());
+    let (mut t_tree, mut t_blocked) = (Vec::new(), Vec::new());
+    for _ in 0..rounds {
+        let t = Instant::now();
+        let mut m_tree = vec![0; a.n()];
+        KdTree::new(&p, k)
+            .unwrap()
+            .nearest_all(&q, &mut m_tree)
+            .unwrap();
+        t_tree.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        let mut m_blocked = vec![0; a.n()];
+        nearest_exact(&q, &p, k, &mut m_blocked).unwrap();
+        t_blocked.push(t.elapsed().as_secs_f64());
+        assert_eq!(m_tree, m_blocked, "the two searches disagree");
+    }
+    let (tt, tb) = (median(t_tree), median(t_blocked));
+    println!("k-d tree          {tt:.3} s");
+    println!("blocked products  {tb:.3} s");
+    println!("ratio             {:.1}x (same map)", tt / tb);
+}

@@ -1,0 +1,407 @@
+//! Exact nearest neighbours in high dimension by blocked dense products.
+//!
+//! For a query `q` and points `p_j` in `d` dimensions, `‖q − p_j‖² = ‖q‖² − 2 q·p_j + ‖p_j‖²`,
+//! so the nearest point minimises `e_j = ‖p_j‖² − 2 q·p_j`: one GEMM of a block of queries
+//! against a block of points gives all the `q·p_j` at the machine's full speed, where a
+//! k-d tree in 50 dimensions degenerates into a slow scan.
+//!
+//! The products run in `f32`. Their error is bounded (Higham, *Accuracy and Stability of
+//! Numerical Algorithms*, §3.1: `|fl(x·y) − x·y| ≤ γ_d Σ|x_i y_i|`, plus the rounding of the
+//! inputs to `f32` and of `‖p_j‖²`): the `f32` value `v_j` of `e_j` satisfies
+//! `|v_j − e_j| ≤ δ_j = 2(d + 6) u (‖q‖ + ‖p_j‖)²` with `u = 2⁻²⁴` (the factor 2 is a margin
+//! that also covers the norms' own rounding and the `f64` re-check's; the data are first
+//! scaled by a power of two into `f32`'s range, and an absolute term covers underflow). Every point with
+//! `v_j − δ_j ≤ min_i (v_i + δ_i)` may be the nearest; those candidates are re-checked with
+//! the `f64` [`squared_distance`], and the smallest wins, the lowest index among ties. The
+//! answer is therefore exactly the [`KdTree`](super::KdTree)'s (or a brute-force scan's) on the
+//! same `f64` data, ties included, in a fraction of its time.
+//!
+//! Candidates are collected while the point blocks stream past, against the running minimum
+//! (which only decreases, so no final candidate is missed); each query keeps at most
+//! [`MAX_CANDIDATES`] of them, and one that would need more (many points at the same
+//! distance) is answered by a full `f64` scan instead.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::correspondence::kd_tree::squared_distance;
+use crate::dense::{gemm, gemm_req, MatMut, MatRef};
+use crate::error::{Error, Result};
+
+/// Queries per block (rows of one product).
+const QUERY_BLOCK: usize = 256;
+/// Points per block (columns of one product): a `256 × 2048` block of `f32` is 2 MiB.
+const POINT_BLOCK: usize = 2048;
+/// Candidates kept per query before it falls back to a full `f64` scan.
+pub const MAX_CANDIDATES: usize = 64;
+
+/// One query's candidate list (indices and values `v_j` in the caller's arrays).
+struct Candidates {
+    len: usize,
+    overflow: bool,
+}
+
+/// For each row of `queries` (`nq × d`, row-major), the index of the nearest row of `points`
+/// (`np × d`) under [`squared_distance`], the lowest index among ties: exactly the answer of
+/// a k-d tree or a brute-force scan, found by blocked `f32` products with an `f64` re-check
+/// of the close calls (module docs). Writes `out` (`nq` entries). Allocates its buffers once,
+/// before the loops: the points in `f32` and their norms (`(d + 1)·np` floats) and 2.5 MiB of
+/// blocks per thread.
+///
+/// Errors: `d = 0`, no point, lengths that are not multiples of `d` or an `out` of the wrong
+/// length; [`Error::NonFinite`] naming the first point or query row with a NaN or infinite
+/// coordinate.
+pub fn nearest_exact(queries: &[f64], points: &[f64], d: usize, out: &mut [usize]) -> Result<()> {
+    if d == 0 || points.is_empty() {
+        return Err(Error::InvalidParameter {
+            what: "nearest_exact: dimension 0 or no points",
+        });
+    }
+    for (what, x) in [
+        ("nearest_exact: points", points),
+        ("nearest_exact: queries", queries),
+    ] {
+        if !x.len().is_multiple_of(d) {
+            return Err(Error::ShapeMismatch {
+                what,
+                expected: x.len() - x.len() % d,
+                got: x.len(),
+            });
+        }
+        if let Some(bad) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { vertex: bad / d });
+        }
+    }
+    let nq = queries.len() / d;
+    if out.len() != nq {
+        return Err(Error::ShapeMismatch {
+            what: "nearest_exact: one answer per query",
+            expected: nq,
+            got: out.len(),
+        });
+    }
+    // Values beyond f32's range would make the products infinite: scale everything by a
+    // power of two (exact) so the largest coordinate is about 2^40; coordinates that then
+    // underflow in f32 are covered by an absolute term in the bound.
+    let amax = points
+        .iter()
+        .chain(queries)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = if amax > 0.0 {
+        libm::exp2(40.0 - libm::ceil(libm::log2(amax)))
+    } else {
+        1.0
+    };
+    let pf: Vec<f32> = points.iter().map(|&v| (v * scale) as f32).collect();
+    let pn2: Vec<f32> = pf
+        .chunks_exact(d)
+        .map(|p| p.iter().map(|v| v * v).sum())
+        .collect();
+    let pmax = libm::sqrtf(pn2.iter().fold(0.0f32, |m, &v| m.max(v)));
+    let pts = Points {
+        exact: points,
+        pf: &pf,
+        pn2: &pn2,
+        pmax,
+        d,
+        scale,
+        // Below this the bound's absolute term no longer covers f64's underflow.
+        tiny: amax < 1e-130,
+    };
+    // Two halves of the queries on two threads (with the `parallel` feature), each with its
+    // own single-threaded products.
+    let half = (nq / 2).div_ceil(QUERY_BLOCK) * QUERY_BLOCK;
+    if nq >= 2 * QUERY_BLOCK && half < nq {
+        let (qa, qb) = queries.split_at(half * d);
+        let (oa, ob) = out.split_at_mut(half);
+        let (ra, rb) = crate::par::join(2, || pts.search(qa, oa), || pts.search(qb, ob));
+        ra.and(rb)
+    } else {
+        pts.search(queries, out)
+    }
+}
+
+/// The points of one search, in `f64` and scaled to `f32`.
+struct Points<'a> {
+    exact: &'a [f64],
+    pf: &'a [f32],
+    pn2: &'a [f32],
+    pmax: f32,
+    d: usize,
+    scale: f64,
+    tiny: bool,
+}
+
+/// `min_j (a_j + b_j)` in lanes the compiler keeps in vector registers.
+fn min_sum(a: &[f32], b: &[f32]) -> f32 {
+    const L: usize = 16;
+    let mut acc = [f32::INFINITY; L];
+    let (ca, cb) = (a.chunks_exact(L), b.chunks_exact(L));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..L {
+            let v = x[k] + y[k];
+            acc[k] = if v < acc[k] { v } else { acc[k] };
+        }
+    }
+    for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
+        let v = x + y;
+        acc[k] = if v < acc[k] { v } else { acc[k] };
+    }
+    acc.iter()
+        .fold(f32::INFINITY, |m, &v| if v < m { v } else { m })
+}
+
+impl Points<'_> {
+    /// The brute-force answer for one query (the definition, in `f64`).
+    fn scan(&self, q: &[f64]) -> usize {
+        let d = self.d;
+        let (mut bd, mut bj) = (f64::INFINITY, 0);
+        for (j, p) in self.exact.chunks_exact(d).enumerate() {
+            let dist = squared_distance(q, p);
+            if dist < bd {
+                bd = dist;
+                bj = j;
+            }
+        }
+        bj
+    }
+
+    /// Answers `queries` into `out` (module docs), single-threaded.
+    fn search(&self, queries: &[f64], out: &mut [usize]) -> Result<()> {
+        let (d, np) = (self.d, self.pn2.len());
+        let nq = out.len();
+        // δ_i = 2(d + 6)u(‖q‖ + max_j ‖p_j‖)² + d·2⁻⁸⁰ (u = ε/2; the last term: underflow).
+        let c = (d as f32 + 6.0) * f32::EPSILON;
+        let floor = d as f32 * libm::exp2f(-80.0);
+        let mut qf = vec![0.0f32; QUERY_BLOCK * d];
+        let mut delta = [0.0f32; QUERY_BLOCK];
+        let mut best = [0.0f32; QUERY_BLOCK];
+        let mut dots = vec![0.0f32; QUERY_BLOCK * POINT_BLOCK];
+        let mut cand_j = vec![0u32; QUERY_BLOCK * MAX_CANDIDATES];
+        let mut cand_v = vec![0.0f32; QUERY_BLOCK * MAX_CANDIDATES];
+        let mut lists: Vec<Candidates> = (0..QUERY_BLOCK)
+            .map(|_| Candidates {
+                len: 0,
+                overflow: false,
+            })
+            .collect();
+        let mut work = vec![0.0f32; gemm_req()];
+        let mut q0 = 0;
+        while q0 < nq {
+            let b = QUERY_BLOCK.min(nq - q0);
+            for (i, row) in queries[q0 * d..(q0 + b) * d].chunks_exact(d).enumerate() {
+                let dst = &mut qf[i * d..(i + 1) * d];
+                for (x, &y) in dst.iter_mut().zip(row) {
+                    *x = (y * self.scale) as f32;
+                }
+                let t = libm::sqrtf(dst.iter().map(|v| v * v).sum()) + self.pmax;
+                delta[i] = c * t * t + floor;
+                best[i] = f32::INFINITY;
+                lists[i] = Candidates {
+                    len: 0,
+                    overflow: false,
+                };
+            }
+            let mut p0 = 0;
+            while p0 < np {
+                let w = POINT_BLOCK.min(np - p0);
+                // dots = −2 Q Pᵀ (the factor is exact), so v_j = ‖p_j‖² + dots_j.
+                gemm(
+                    -2.0,
+                    MatRef::row_major(&qf[..b * d], b, d)?,
+                    MatRef::row_major(&self.pf[p0 * d..(p0 + w) * d], w, d)?.t(),
+                    0.0,
+                    MatMut::row_major(&mut dots[..b * w], b, w)?,
+                    &mut work,
+                )?;
+                let pn2 = &self.pn2[p0..p0 + w];
+                for i in 0..b {
+                    let row = &dots[i * w..(i + 1) * w];
+                    // The running bound min_j v_j + δ, then every j with v_j − δ ≤ it.
+                    let m = best[i].min(min_sum(row, pn2) + delta[i]);
+                    best[i] = m;
+                    let thr = m + delta[i];
+                    let list = &mut lists[i];
+                    if list.overflow {
+                        continue;
+                    }
+                    let (cj, cv) = (
+                        &mut cand_j[i * MAX_CANDIDATES..(i + 1) * MAX_CANDIDATES],
+                        &mut cand_v[i * MAX_CANDIDATES..(i + 1) * MAX_CANDIDATES],
+                    );
+                    const L: usize = 16;
+                    for c0 in (0..w).step_by(L) {
+                        let c1 = (c0 + L).min(w);
+                        if min_sum(&row[c0..c1], &pn2[c0..c1]) > thr {
+                            continue;
+                        }
+                        for jj in c0..c1 {
+                            let v = row[jj] + pn2[jj];
+                            if v > thr {
+                                continue;
+                            }
+                            if list.len == MAX_CANDIDATES {
+                                // Drop the candidates the running bound has ruled out.
+                                let mut k = 0;
+                                for r in 0..list.len {
+                                    if cv[r] <= thr {
+                                        cj[k] = cj[r];
+                                        cv[k] = cv[r];
+                                        k += 1;
+                                    }
+                                }
+                                list.len = k;
+                                if k == MAX_CANDIDATES {
+                                    list.overflow = true;
+                                    break;
+                                }
+                            }
+                            cj[list.len] = (p0 + jj) as u32;
+                            cv[list.len] = v;
+                            list.len += 1;
+                        }
+                        if list.overflow {
+                            break;
+                        }
+                    }
+                }
+                p0 += w;
+            }
+            for i in 0..b {
+                let q = &queries[(q0 + i) * d..(q0 + i + 1) * d];
+                let list = &lists[i];
+                let thr = best[i] + delta[i];
+                let (mut bd, mut bj) = (f64::INFINITY, usize::MAX);
+                if !list.overflow {
+                    let base = i * MAX_CANDIDATES;
+                    for r in 0..list.len {
+                        if cand_v[base + r] <= thr {
+                            let j = cand_j[base + r] as usize;
+                            let dist = squared_distance(q, &self.exact[j * d..(j + 1) * d]);
+                            if dist < bd || (dist == bd && j < bj) {
+                                bd = dist;
+                                bj = j;
+                            }
+                        }
+                    }
+                }
+                // The f64 distance itself can overflow (every far point then ties at ∞)
+                // or, for data near f64's smallest numbers, underflow past what the bound
+                // resolves: there, as when the list overflowed, the full scan decides.
+                out[q0 + i] =
+                    if list.overflow || !bd.is_finite() || (bd < f64::MIN_POSITIVE && self.tiny) {
+                        self.scan(q)
+                    } else {
+                        bj
+                    };
+            }
+            q0 += b;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::correspondence::KdTree;
+    use crate::nn::rng::Rng;
+
+    /// A standard normal draw (Box–Muller).
+    fn normal(r: &mut Rng) -> f64 {
+        let (u, v) = (r.uniform().max(1e-300), r.uniform());
+        libm::sqrt(-2.0 * libm::log(u)) * libm::cos(core::f64::consts::TAU * v)
+    }
+
+    fn brute(q: &[f64], p: &[f64], d: usize) -> Vec<usize> {
+        q.chunks_exact(d)
+            .map(|q| {
+                let mut best = (f64::INFINITY, 0);
+                for (j, pj) in p.chunks_exact(d).enumerate() {
+                    let s = squared_distance(q, pj);
+                    if s < best.0 {
+                        best = (s, j);
+                    }
+                }
+                best.1
+            })
+            .collect()
+    }
+
+    #[test]
+    fn equals_brute_force_and_the_kd_tree() {
+        let mut rng = Rng::new(5);
+        for &(nq, np, d) in &[(1, 1, 1), (300, 2500, 50), (700, 5000, 7), (5, 4100, 3)] {
+            let p: Vec<f64> = (0..np * d).map(|_| normal(&mut rng)).collect();
+            let q: Vec<f64> = (0..nq * d).map(|_| normal(&mut rng)).collect();
+            let mut out = vec![0; nq];
+            nearest_exact(&q, &p, d, &mut out).unwrap();
+            assert_eq!(out, brute(&q, &p, d), "nq {nq} np {np} d {d}");
+            let mut t = vec![0; nq];
+            KdTree::new(&p, d).unwrap().nearest_all(&q, &mut t).unwrap();
+            assert_eq!(out, t);
+        }
+    }
+
+    #[test]
+    fn close_calls_ties_and_duplicates() {
+        // Points on a coarse grid, many duplicated: ties everywhere, near-ties that f32
+        // cannot tell apart (a 1e-9 offset), and queries exactly on points.
+        let mut rng = Rng::new(9);
+        let d = 4;
+        let mut p: Vec<f64> = (0..3000 * d)
+            .map(|_| libm::floor(rng.uniform() * 4.0))
+            .collect();
+        for v in p[..400].iter_mut() {
+            *v += 1e-9;
+        }
+        let mut q: Vec<f64> = p[..200 * d].to_vec();
+        q.extend((0..300 * d).map(|_| rng.uniform() * 8.0 - 2.0));
+        let mut out = vec![0; q.len() / d];
+        nearest_exact(&q, &p, d, &mut out).unwrap();
+        assert_eq!(out, brute(&q, &p, d));
+        // Large and tiny magnitudes (outside f32's range) are scaled, not overflowed.
+        for s in [1e200, 1e-200] {
+            let ps: Vec<f64> = p.iter().map(|v| v * s).collect();
+            let qs: Vec<f64> = q.iter().map(|v| v * s).collect();
+            nearest_exact(&qs, &ps, d, &mut out).unwrap();
+            assert_eq!(out, brute(&qs, &ps, d), "scale {s}");
+        }
+    }
+
+    #[test]
+    fn calls_that_f32_cannot_make() {
+        // Far from the origin, points whose distances to the query differ by ~1e-4 while f32
+        // resolves e_j = ‖p‖² − 2q·p only to ~0.06: the f64 re-check decides. 40 such points
+        // fit the candidate list; 300 overflow it and take the full scan.
+        let mut rng = Rng::new(11);
+        for n in [40usize, 300] {
+            let mut p = Vec::new();
+            for _ in 0..n {
+                p.extend([1000.0 + (rng.uniform() - 0.5) * 0.04, 1.0, 0.0]);
+            }
+            for _ in 0..500 {
+                p.extend([rng.uniform() * 100.0, 50.0 + rng.uniform(), 3.0]);
+            }
+            let q = [1000.0, 0.0, 0.0, 1000.0, 0.0, 1e-7];
+            let mut out = vec![0; 2];
+            nearest_exact(&q, &p, 3, &mut out).unwrap();
+            assert_eq!(out, brute(&q, &p, 3), "{n}");
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let p = [0.0, 1.0, 2.0, 3.0];
+        let mut o = [0usize; 1];
+        assert!(nearest_exact(&[0.0, 0.0], &p, 0, &mut o).is_err());
+        assert!(nearest_exact(&[0.0, 0.0], &[], 2, &mut o).is_err());
+        assert!(nearest_exact(&[0.0, 0.0], &p[..3], 2, &mut o).is_err());
+        assert!(nearest_exact(&[0.0, f64::NAN], &p, 2, &mut o).is_err());
+        assert!(nearest_exact(&[0.0, 0.0], &[f64::INFINITY, 0.0], 2, &mut o).is_err());
+        assert!(nearest_exact(&[0.0, 0.0], &p, 2, &mut [0usize; 2]).is_err());
+        nearest_exact(&[2.1, 2.9], &p, 2, &mut o).unwrap();
+        assert_eq!(o, [1]);
+    }
+}
