@@ -31,6 +31,7 @@
 //! flipped ones is measured in BENCHMARKS.md against ground truth.
 
 use crate::error::{Error, Result};
+use crate::mesh::tri_mesh_ops::{cross, dot, sub};
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -59,22 +60,6 @@ pub struct MapHealth {
     pub stretch_median: f64,
     /// Share of source edges whose image is a jump (see the module docs).
     pub jumps: f64,
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 fn norm(a: [f64; 3]) -> f64 {

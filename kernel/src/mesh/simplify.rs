@@ -35,6 +35,7 @@ use alloc::vec::Vec;
 use core::cmp::{Ordering, Reverse};
 
 use crate::error::{Error, Result};
+use crate::mesh::tri_mesh_ops::{cross, dot, sub};
 use crate::mesh::TriMesh;
 
 /// Weight of a boundary edge's constraint plane, per squared edge length.
@@ -110,20 +111,6 @@ impl Quadric {
             + 2.0 * q[8] * z
             + q[9]
     }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// The heap's order: cost (total order), then the vertex.
