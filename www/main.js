@@ -1,7 +1,8 @@
 // The page: drop zones, the two views, progress, results, fine-tuning.
 // Automation contract (kept stable): document.body.dataset.state is loading | ready |
 // running | done | error; input#source, input#target and button#match; after a match
-// window.duofmResult = {timings: {stage: ms}, map: [target index per source vertex], ...}.
+// window.duofmResult = {timings: {stage: ms}, map: [target index per source vertex],
+// health: {ok, orientation_kept, mirrored, coverage, jumps, warnings, ...}, ...}.
 
 import { Matcher, Cancelled } from './matcher.js';
 import { Viewer, MODES, makeTextureImage } from './viewer.js';
@@ -359,9 +360,32 @@ async function finish(r, src, tgt, extra) {
   }
   if (isa) parts.push(`GEMM kernel: ${isa}`);
   $('summary').textContent = parts.join('. ') + '.';
+  showHealth(result, r.health);
   window.duofmResult = result;
   $('stage').textContent = `done in ${(r.timings.total / 1000).toFixed(2)} s`;
   $('progress').value = 1;
+}
+
+// The map's health report (the same JSON as `duofm match`'s MAP.health.json): its figures,
+// and each warning in plain words when a figure is out of bounds.
+function showHealth(result, json) {
+  const el = $('health');
+  el.classList.remove('warn');
+  if (!json) {
+    el.textContent = '';
+    return;
+  }
+  const h = JSON.parse(json);
+  result.health = h;
+  const pct = (x) => `${(100 * x).toFixed(1)} %`;
+  const figures = `orientation kept ${pct(h.orientation_kept)}, mirrored ${pct(h.mirrored)}, ` +
+    `coverage ${pct(h.coverage)}, torn edges ${pct(h.jumps)}`;
+  if (h.ok) {
+    el.textContent = `Map health (no ground truth needed): ${figures}. Nothing looks wrong.`;
+  } else {
+    el.classList.add('warn');
+    el.textContent = `Warning: ${h.warnings.join('; ')}. (${figures}.) Try fine-tuning on this pair below.`;
+  }
 }
 
 // ---------- matching ----------

@@ -172,7 +172,7 @@ const ops = {
     result = r;
     result.refine = !!m.refine;
     timings[m.refine ? 'map_zoomout' : 'map'] = tMap;
-    const value = { timings, map: r.map(), sourceColors: r.source_colors(a), tuned: !!tuned };
+    const value = { timings, map: r.map(), sourceColors: r.source_colors(a), tuned: !!tuned, health: r.health_json() };
     const transfer = [value.map.buffer, value.sourceColors.buffer];
     if (m.reverse !== false) {
       const rev = reverse(m.id);

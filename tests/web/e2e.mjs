@@ -130,6 +130,21 @@ function nativeMatch(a, b, out) {
   };
 }
 
+// The page's health report against the one `duofm match` wrote beside its map: the same
+// fields and warnings, the figures equal up to the products' rounding.
+function healthAgrees(page, file) {
+  if (!page) return { ok: false, detail: 'no health in duofmResult' };
+  const nat = JSON.parse(fs.readFileSync(file, 'utf8'));
+  for (const [k, v] of Object.entries(nat)) {
+    if (typeof v === 'number') {
+      if (!(Math.abs(page[k] - v) <= 1e-6 * (1 + Math.abs(v)))) return { ok: false, detail: `${k}: page ${page[k]}, native ${v}` };
+    } else if (JSON.stringify(page[k]) !== JSON.stringify(v)) {
+      return { ok: false, detail: `${k}: page ${JSON.stringify(page[k])}, native ${JSON.stringify(v)}` };
+    }
+  }
+  return { ok: true, detail: `ok ${page.ok}, mirrored ${page.mirrored.toFixed(4)}, jumps ${page.jumps.toFixed(4)}` };
+}
+
 function compareMaps(browserMap, nativeMap) {
   let same = 0;
   for (let i = 0; i < nativeMap.length; i++) if (browserMap[i] === nativeMap[i]) same++;
@@ -257,6 +272,8 @@ async function mainChecks() {
     results.defaultPair.native = { seconds: nat.seconds, identical: c };
     check('default pair: browser map = native duofm match', c.fraction >= MIN_IDENTICAL_FRACTION,
       `${c.same}/${c.n} identical`);
+    const h = healthAgrees(r.health, path.join(TMP, 'default-native.txt.health.json'));
+    check('default pair: the page shows the health report of duofm match', h.ok && (await page.textContent('#health')).length > 0, h.detail);
   } else {
     skip('default pair: browser map = native duofm match', `no native duofm at ${DUOFM_BIN}`);
   }
@@ -345,6 +362,8 @@ async function mainChecks() {
         for (let i = 0; i < bench; i++) results.faust.native.runs.push(nativeMatch(fa, fb, path.join(TMP, 'faust-native.txt')).seconds);
         check('FAUST pair: browser map = native duofm match', c.fraction >= MIN_IDENTICAL_FRACTION,
           `${c.same}/${c.n} identical (${(100 * c.fraction).toFixed(2)} %)`);
+        const fh = healthAgrees(r.health, path.join(TMP, 'faust-native.txt.health.json'));
+        check('FAUST pair: health report = duofm match\'s, no warning', fh.ok && r.health.ok === true, fh.detail);
         // The coloured target: the page's download against `duofm match --color-out`.
         const natPly = path.join(TMP, 'faust-native.ply');
         const q = spawnSync(DUOFM_BIN, ['match', fa, fb, '--out', path.join(TMP, 'x.txt'), '--color-out', natPly], { encoding: 'utf8' });

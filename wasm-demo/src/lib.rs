@@ -385,6 +385,8 @@ pub struct MatchResult {
     /// Cleaned target vertex → cleaned source vertex.
     t21: Option<Vec<usize>>,
     refine: bool,
+    /// The map's health report (`duofm match`'s `MAP.health.json`).
+    health: String,
 }
 
 /// Solves `T₁₂` as `duofm match` does (`refine`: ZoomOut 30 → 100, step 3): one target
@@ -397,7 +399,12 @@ pub fn match_shapes(
     refine: bool,
 ) -> Result<MatchResult, JsError> {
     let (pa, pb) = (a.prepared()?, b.prepared()?);
-    let t12 = pipeline::vertex_map(pa, pb, model.net.config.c_out, refine).map_err(js_err)?;
+    let (t12, fmap) =
+        pipeline::vertex_map_and_fmap(pa, pb, model.net.config.c_out, refine).map_err(js_err)?;
+    // The same health report as `duofm match` writes beside its map.
+    let health = report::Report::new(&pa.data, &pb.data, &t12, &fmap)
+        .map_err(js_err)?
+        .to_json();
     let map: Vec<u32> = a
         .f2c
         .iter()
@@ -407,6 +414,7 @@ pub fn match_shapes(
         map,
         t21: None,
         refine,
+        health,
     })
 }
 
@@ -432,6 +440,12 @@ impl MatchResult {
     /// One 0-based target file vertex per source file vertex (the `duofm match` contract).
     pub fn map(&self) -> Vec<u32> {
         self.map.clone()
+    }
+
+    /// The map's health report as JSON, the object `duofm match` writes to
+    /// `MAP.health.json` (orientation kept, mirrored share, coverage, jumps, warnings, …).
+    pub fn health_json(&self) -> String {
+        self.health.clone()
     }
 
     /// Whether `T₂₁` is computed.

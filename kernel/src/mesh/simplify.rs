@@ -135,6 +135,40 @@ impl Ord for Entry {
     }
 }
 
+/// The collapse queue: each vertex's best collapse (target and cost) and the heap of entries,
+/// an entry being current while its stamp equals the vertex's.
+struct Queue {
+    target: Vec<u32>,
+    cost: Vec<f64>,
+    stamp: Vec<u32>,
+    heap: BinaryHeap<Reverse<Entry>>,
+}
+
+impl Queue {
+    /// Makes `u → v` at `cost` the vertex's best collapse.
+    fn offer(&mut self, u: u32, v: u32, cost: f64) {
+        let ui = u as usize;
+        self.stamp[ui] += 1;
+        self.target[ui] = v;
+        self.cost[ui] = cost;
+        self.heap.push(Reverse(Entry {
+            cost,
+            u,
+            stamp: self.stamp[ui],
+        }));
+    }
+    /// Looks for `u`'s best collapse again.
+    fn renew(&mut self, u: u32, st: &mut State) {
+        let ui = u as usize;
+        self.stamp[ui] += 1;
+        self.target[ui] = u32::MAX;
+        self.cost[ui] = f64::INFINITY;
+        if let Some((c, v)) = st.best(u) {
+            self.offer(u, v, c);
+        }
+    }
+}
+
 /// The mutable state of one simplification.
 struct State<'a> {
     pos: &'a [[f64; 3]],
@@ -264,6 +298,25 @@ impl State<'_> {
             }
         }
         true
+    }
+
+    /// `u`'s cheapest collapse `(cost, v)` by cost alone (validity is checked when it comes
+    /// out of the heap): the first entries of all vertices.
+    fn cheapest(&mut self, u: u32) -> Option<(f64, u32)> {
+        let mut nu = core::mem::take(&mut self.nu);
+        self.neighbours(u, &mut nu);
+        let mut out: Option<(f64, u32)> = None;
+        for &v in &nu {
+            let mut q = self.quadric[u as usize];
+            q.add(&self.quadric[v as usize]);
+            let e = sub(self.pos[v as usize], self.pos[u as usize]);
+            let c = q.eval(self.pos[v as usize]) + self.tie * dot(e, e);
+            if c.is_finite() && out.is_none_or(|(b, _)| c < b) {
+                out = Some((c, v));
+            }
+        }
+        self.nu = nu;
+        out
     }
 
     /// `u`'s cheapest valid collapse `(cost, v)`, if any.
@@ -422,47 +475,48 @@ pub fn simplify(mesh: &TriMesh, target: usize) -> Result<Simplified> {
         nv: Vec::new(),
     };
     let mut alive = vec![true; n];
-    let mut target_of = vec![u32::MAX; n];
-    let mut stamp = vec![0u32; n];
     let mut collapsed_into = vec![u32::MAX; n];
-    let mut heap = BinaryHeap::new();
+    let mut q = Queue {
+        target: vec![u32::MAX; n],
+        cost: vec![f64::INFINITY; n],
+        stamp: vec![0u32; n],
+        heap: BinaryHeap::new(),
+    };
+    let mut entries = Vec::with_capacity(n);
     for u in 0..n as u32 {
-        if let Some((c, v)) = st.best(u) {
-            target_of[u as usize] = v;
-            heap.push(Reverse(Entry {
+        if let Some((c, v)) = st.cheapest(u) {
+            q.target[u as usize] = v;
+            q.cost[u as usize] = c;
+            entries.push(Reverse(Entry {
                 cost: c,
                 u,
                 stamp: 0,
             }));
         }
     }
+    q.heap = BinaryHeap::from(entries);
     let mut live = n;
     let mut nb = Vec::new();
+    let mut nu_before = Vec::new();
     while live > target {
-        let Some(Reverse(e)) = heap.pop() else {
+        let Some(Reverse(e)) = q.heap.pop() else {
             break;
         };
         let u = e.u;
         let ui = u as usize;
-        if !alive[ui] || e.stamp != stamp[ui] {
+        if !alive[ui] || e.stamp != q.stamp[ui] {
             continue;
         }
-        let v = target_of[ui];
+        let v = q.target[ui];
         // The neighbourhood may have changed since the entry was made: check again.
         let mut nu = core::mem::take(&mut st.nu);
         st.neighbours(u, &mut nu);
         let still = nu.binary_search(&v).is_ok() && st.valid(u, v, &nu);
+        nu_before.clear();
+        nu_before.extend_from_slice(&nu);
         st.nu = nu;
         if !still {
-            stamp[ui] += 1;
-            if let Some((c, w)) = st.best(u) {
-                target_of[ui] = w;
-                heap.push(Reverse(Entry {
-                    cost: c,
-                    u,
-                    stamp: stamp[ui],
-                }));
-            }
+            q.renew(u, &mut st);
             continue;
         }
         // Collapse u → v.
@@ -489,19 +543,25 @@ pub fn simplify(mesh: &TriMesh, target: usize) -> Result<Simplified> {
         let c = st.comp[ui] as usize;
         st.comp_size[c] -= 1;
         live -= 1;
-        // v and its neighbours get new best collapses.
+        // New best collapses where the costs or the options changed. A vertex whose best
+        // collapse went to u or v (whose cost only grew) looks again; one of u's other
+        // neighbours, which now has v as a neighbour, takes the collapse into v if it is
+        // cheaper than its best. Everything else keeps its entry: every entry is checked
+        // again when it comes out of the heap.
+        q.renew(v, &mut st);
         st.neighbours(v, &mut nb);
-        nb.push(v);
         for &w in &nb {
             let wi = w as usize;
-            stamp[wi] += 1;
-            if let Some((c, x)) = st.best(w) {
-                target_of[wi] = x;
-                heap.push(Reverse(Entry {
-                    cost: c,
-                    u: w,
-                    stamp: stamp[wi],
-                }));
+            if q.target[wi] == u || q.target[wi] == v {
+                q.renew(w, &mut st);
+            } else if nu_before.binary_search(&w).is_ok() {
+                let mut qw = st.quadric[wi];
+                qw.add(&st.quadric[vi]);
+                let e = sub(pos[vi], pos[wi]);
+                let cost = qw.eval(pos[vi]) + st.tie * dot(e, e);
+                if cost < q.cost[wi] {
+                    q.offer(w, v, cost);
+                }
             }
         }
     }
