@@ -9,10 +9,10 @@ import { Viewer, MODES, makeTextureImage } from './viewer.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
-// Vertex limit (as wasm-demo's DEFAULT_MAX_VERTICES): about 16–19 MB per 1 000 vertices in a
-// worker. Above PARALLEL_LIMIT vertices (both shapes together) one worker prepares both,
+// Vertex limit (as wasm-demo's DEFAULT_MAX_VERTICES): meshes above 50 000 vertices are
+// simplified to 5 000 and the map lifted back, as duofm match does. Above PARALLEL_LIMIT vertices (both shapes together) one worker prepares both,
 // one after the other: slower, half the peak memory.
-const MAX_VERTICES = parseInt(params.get('maxVertices'), 10) || 60000;
+const MAX_VERTICES = parseInt(params.get('maxVertices'), 10) || 2000000;
 const PARALLEL_LIMIT = 50000;
 // Above this many vertices (both shapes together) the reverse map T21 — as costly as the
 // map itself — is computed only when needed (picking on the target, the PLY download);
@@ -234,23 +234,25 @@ function clearError() {
   $('error').textContent = '';
 }
 
-const SIDE = { read: 2, precompute: 30, features: 8 };
+const SIDE = { read: 2, simplify: 0, precompute: 30, features: 8 };
 const SIDE_TOTAL = 40;
 const PAIR = { transfer: 1, map: 3, reverse: 3 };
 const PAIR_TOTAL = 7;
 const LABEL = {
-  read: 'reading', precompute: 'eigenpairs', features: 'network', transfer: 'handing over',
-  map: 'solving the map', reverse: 'reverse map', finetune_setup: 'fine-tuning set-up',
+  read: 'reading', simplify: 'simplifying to 5 000 vertices', precompute: 'eigenpairs',
+  features: 'network', transfer: 'handing over',
+  map: 'solving the map', lift: 'solving the map and lifting it back to every vertex', reverse: 'reverse map', finetune_setup: 'fine-tuning set-up',
 };
 
 function progressTracker() {
   const done = { source: 0, target: 0, pair: 0 };
   const active = {};
+  let simplified = false;
   let t0 = performance.now();
   const update = () => {
     const side = (done.source + done.target) / (2 * SIDE_TOTAL);
     $('progress').value = 0.85 * side + 0.15 * (done.pair / PAIR_TOTAL);
-    const now = Object.entries(active).map(([role, st]) => `${role}: ${LABEL[st] || st}`);
+    const now = Object.entries(active).map(([role, st]) => `${role}: ${LABEL[st === 'map' && simplified ? 'lift' : st] || st}`);
     $('stage').textContent = now.length ? `${now.join(' · ')}… ${((performance.now() - t0) / 1000).toFixed(1)} s` : 'done';
   };
   const timer = setInterval(update, 200);
@@ -258,6 +260,10 @@ function progressTracker() {
     event(m) {
       if (m.event === 'mesh') {
         showMesh(m.role, m.mesh);
+        return;
+      }
+      if (m.event === 'simplified') {
+        simplified = true;
         return;
       }
       if (m.event !== 'stage') return;
@@ -394,13 +400,15 @@ let runId = 0;
 async function runMatch() {
   const id = ++runId;
   if (busy) matcher.cancel();
-  const src = files.source || defaults.source;
-  const tgt = files.target || defaults.target;
   setState('running');
   window.duofmResult = null;
   clearError();
   setBusy(true);
   last = null;
+  await Promise.all([reading.source, reading.target].map((p) => p && p.catch(() => {})));
+  if (id !== runId) return;
+  const src = files.source || defaults.source;
+  const tgt = files.target || defaults.target;
   const prog = progressTracker();
   try {
     const counts = await Promise.all([src, tgt].map((f) => f.inspection.then((i) => i.vertices, () => 0)));
@@ -440,7 +448,17 @@ $('cancel').addEventListener('click', () => {
 });
 
 // ---------- files ----------
-async function takeFile(role, file) {
+// A file still being read (its bytes not yet in `files`): Match waits for it, so a click
+// right after choosing a large file matches that file, not the previous one.
+const reading = { source: null, target: null };
+
+function takeFile(role, file) {
+  const p = takeFileNow(role, file);
+  reading[role] = p;
+  return p.finally(() => { if (reading[role] === p) reading[role] = null; });
+}
+
+async function takeFileNow(role, file) {
   const zone = $(`drop-${role}`);
   if (!file) {
     files[role] = null;
@@ -449,6 +467,8 @@ async function takeFile(role, file) {
     zone.classList.remove('bad');
     return;
   }
+  $(`${role}-name`).textContent = `${file.name}`;
+  $(`${role}-info`).textContent = 'reading…';
   const bytes = new Uint8Array(await file.arrayBuffer());
   const f = { name: file.name, bytes, isDefault: false };
   f.inspection = matcher.inspect(f, MAX_VERTICES);

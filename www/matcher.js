@@ -144,6 +144,8 @@ export class Matcher {
         ? { warm_up: Math.max(a.timings.warm_up || 0, b.timings.warm_up || 0) } : {}),
       read_source: a.timings.read,
       read_target: b.timings.read,
+      ...(a.timings.simplify ? { simplify_source: a.timings.simplify } : {}),
+      ...(b.timings.simplify ? { simplify_target: b.timings.simplify } : {}),
       precompute_source: a.timings.precompute,
       precompute_target: b.timings.precompute,
       features_source: a.timings.features,

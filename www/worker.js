@@ -136,6 +136,12 @@ const ops = {
     const [s, tRead] = timed(m.id, 'read', m.role, () => parse(m, m.role));
     timings.read = tRead;
     self.postMessage({ id: m.id, event: 'mesh', role: m.role, mesh: meshPayload(s) });
+    // A mesh above ten times the working resolution is simplified first (as duofm match).
+    const [simplified, tSimplify] = timed(m.id, 'simplify', m.role, () => s.simplify());
+    if (simplified) {
+      timings.simplify = tSimplify;
+      self.postMessage({ id: m.id, event: 'simplified', role: m.role });
+    }
     timings.precompute = timed(m.id, 'precompute', m.role, () => s.precompute())[1];
     timings.features = timed(m.id, 'features', m.role, () => s.compute_features(model))[1];
     let blob = null;

@@ -13,9 +13,9 @@
 //                    skipped, or a failure under CI=true).
 //   CHROMIUM         browser binary (default /usr/bin/chromium).
 //   WEB_ARTEFACTS    where screenshots and results.json go (default tests/web/artefacts).
-//   WEB_SKIP_BIG=1   skip the 50k-vertex memory test.
+//   WEB_SKIP_BIG=1   skip the 50k- and 500k-vertex tests.
 //   WEB_BENCH=N      also match the FAUST pair N more times and report the best timings.
-//   WEB_ONLY=big     run only the 50k-vertex test.
+//   WEB_ONLY=big     run only the 50k- and 500k-vertex tests.
 
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -440,7 +440,32 @@ async function bigCheck() {
     if (m.r) results.big = { vertices: m.r.vertices, timings: m.r.timings, memory: m.r.memory, rendererPeakRss: peak };
     await page.screenshot({ path: path.join(ART, '9-50k.png') });
     await page.context().close();
+    // ---------- 9. a 500k-vertex pair: simplified, matched, lifted back ----------
+    const ha = path.join(TMP, 'torus-500k.off');
+    const hb = path.join(TMP, 'torus-500k-twisted.off');
+    fs.writeFileSync(ha, makeTorus(1000, 500, 0));
+    fs.writeFileSync(hb, makeTorus(1000, 500, 0.6));
+    const page2 = await newPage('?nodefault');
+    await waitState(page2, ['ready'], 60000);
+    const tHuge = Date.now();
+    const h = await matchFiles(page2, ha, hb, 420000);
+    const seconds = (Date.now() - tHuge) / 1000;
+    const ok = h.s === 'done' && h.r && h.r.map.length === 500000;
+    check('500k-vertex pair simplified, matched and lifted back', ok && h.r.timings.simplify_source > 0,
+      ok ? `${seconds.toFixed(1)} s, wasm memory ${JSON.stringify(h.r.memory)}, timings ${JSON.stringify(h.r.timings)}` : h.error);
+    if (ok) {
+      results.huge = { seconds, timings: h.r.timings, memory: h.r.memory, rendererPeakRss: rendererPeakBytes() };
+      if (fs.existsSync(DUOFM_BIN)) {
+        const nat = nativeMatch(ha, hb, path.join(TMP, 'huge-native.txt'));
+        const c = compareMaps(h.r.map, nat.map);
+        results.huge.native = { seconds: nat.seconds, identical: c };
+        check('500k pair: browser map = native duofm match', c.fraction >= MIN_IDENTICAL_FRACTION,
+          `${c.same}/${c.n} identical; native ${JSON.stringify(nat.seconds)}`);
+      }
+    }
+    await page2.screenshot({ path: path.join(ART, '10-500k.png') });
+    await page2.context().close();
   } else {
-    log('skip 50k-vertex test (WEB_SKIP_BIG=1)');
+    log('skip the 50k- and 500k-vertex tests (WEB_SKIP_BIG=1)');
   }
 }

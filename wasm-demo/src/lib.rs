@@ -52,11 +52,12 @@ use wasm_bindgen::prelude::*;
 pub use load::Loaded;
 pub use pipeline::Prepared;
 
-/// Vertex limit of the page unless it asks for another (`?maxVertices=`). Matching needs
-/// about 16–19 MB per 1 000 vertices in a worker with the shipped model (the network runs in
-/// inference mode; 36 MB before), so 60 000 vertices stay near 1 GB, well inside wasm32's
-/// 4 GB, with room for a wider model.
-pub const DEFAULT_MAX_VERTICES: u32 = 60_000;
+/// Vertex limit of the page unless it asks for another (`?maxVertices=`). A mesh of up to
+/// 50 000 vertices is matched as it is (about 16–19 MB per 1 000 vertices in a worker); a
+/// larger one is simplified to the working resolution first, and then costs a few hundred
+/// bytes per vertex (the file, the mesh, the simplification, the way back), so two meshes of
+/// 2 000 000 vertices stay inside wasm32's 4 GB.
+pub const DEFAULT_MAX_VERTICES: u32 = 2_000_000;
 
 /// Size of the Laplacian basis (as `duofm match`).
 pub const K_EIG: usize = 128;
@@ -187,6 +188,10 @@ pub struct Shape {
     /// The precomputation before features are computed.
     data: Option<duofm_kernel::io::shape_npz::ShapeData>,
     prepared: Option<Prepared>,
+    /// The working mesh and its simplification, for a mesh above ten times the working
+    /// resolution (`multires::working_mesh`, as `duofm match`).
+    working: Option<duofm_kernel::mesh::TriMesh>,
+    simplified: Option<duofm_kernel::mesh::Simplified>,
 }
 
 impl Shape {
@@ -226,7 +231,29 @@ impl Shape {
             f2c,
             data: None,
             prepared: None,
+            working: None,
+            simplified: None,
         })
+    }
+
+    /// Simplifies the mesh to the working resolution when it has more than ten times as
+    /// many vertices (`duofm match`'s `multires::working_mesh`); returns whether it did.
+    pub fn simplify(&mut self) -> Result<bool, JsError> {
+        let (w, s) = multires::working_mesh(&self.loaded.mesh, multires::WORKING_VERTICES)
+            .map_err(|e| js_err(format!("{}: {e}", self.name)))?;
+        self.working = w;
+        self.simplified = s;
+        self.data = None;
+        self.prepared = None;
+        Ok(self.simplified.is_some())
+    }
+
+    /// Vertices of the mesh that is matched: the working mesh after [`Shape::simplify`]
+    /// simplified it, else the cleaned mesh.
+    pub fn n_working_vertices(&self) -> usize {
+        self.working
+            .as_ref()
+            .map_or(self.loaded.mesh.n_vertices(), |m| m.n_vertices())
     }
 
     /// The file name given to [`Shape::parse`].
@@ -333,8 +360,8 @@ impl Shape {
     /// Operators and the 128 smallest Laplacian eigenpairs (`precompute(mesh, 128, 0)`,
     /// as `duofm match`).
     pub fn precompute(&mut self) -> Result<(), JsError> {
-        let d = precompute(&self.loaded.mesh, K_EIG, 0)
-            .map_err(|e| js_err(format!("{}: {e}", self.name)))?;
+        let mesh = self.working.as_ref().unwrap_or(&self.loaded.mesh);
+        let d = precompute(mesh, K_EIG, 0).map_err(|e| js_err(format!("{}: {e}", self.name)))?;
         self.data = Some(d);
         self.prepared = None;
         Ok(())
@@ -350,6 +377,12 @@ impl Shape {
     /// The precomputation and features as bytes ([`codec`]), for the worker that
     /// solves the map.
     pub fn export_prepared(&self) -> Result<Vec<u8>, JsError> {
+        if self.simplified.is_some() {
+            return Err(js_err(format!(
+                "{}: a simplified shape is matched in the worker that prepared it",
+                self.name
+            )));
+        }
         let p = self.prepared()?;
         Ok(codec::encode(&p.data, &p.features))
     }
@@ -399,12 +432,21 @@ pub fn match_shapes(
     refine: bool,
 ) -> Result<MatchResult, JsError> {
     let (pa, pb) = (a.prepared()?, b.prepared()?);
-    let (t12, fmap) =
+    let (tc, fmap) =
         pipeline::vertex_map_and_fmap(pa, pb, model.net.config.c_out, refine).map_err(js_err)?;
     // The same health report as `duofm match` writes beside its map.
-    let health = report::Report::new(&pa.data, &pb.data, &t12, &fmap)
+    let health = report::Report::new(&pa.data, &pb.data, &tc, &fmap)
         .map_err(js_err)?
         .to_json();
+    // Back to every vertex of both cleaned meshes (as `duofm match`).
+    let t12 = multires::lift(
+        &a.loaded.mesh,
+        a.simplified.as_ref(),
+        &b.loaded.mesh,
+        b.simplified.as_ref(),
+        &tc,
+    )
+    .map_err(js_err)?;
     let map: Vec<u32> = a
         .f2c
         .iter()
@@ -456,8 +498,16 @@ impl MatchResult {
     /// Computes `T₂₁` (as `duofm match --color-out` does, same refinement).
     pub fn add_reverse(&mut self, a: &Shape, b: &Shape, model: &Model) -> Result<(), JsError> {
         let (pa, pb) = (a.prepared()?, b.prepared()?);
-        let t21 =
+        let tc =
             pipeline::vertex_map(pb, pa, model.net.config.c_out, self.refine).map_err(js_err)?;
+        let t21 = multires::lift(
+            &b.loaded.mesh,
+            b.simplified.as_ref(),
+            &a.loaded.mesh,
+            a.simplified.as_ref(),
+            &tc,
+        )
+        .map_err(js_err)?;
         self.t21 = Some(t21);
         Ok(())
     }
@@ -522,7 +572,8 @@ pub struct FineTuner {
 fn add_complex(shape: &mut Shape) -> Result<(), JsError> {
     let name = shape.name.clone();
     let e = |err: Error| js_err(format!("{name}: {err}"));
-    let mesh = &shape.loaded.mesh;
+    // The mesh that was precomputed: the working mesh of a simplified shape.
+    let mesh = shape.working.as_ref().unwrap_or(&shape.loaded.mesh);
     let ops = ShapeOperators::compute(mesh).map_err(e)?;
     let c = generalized_smallest(
         &ops.connection_laplacian,
