@@ -21,36 +21,17 @@ pub const WORKING_VERTICES: usize = 5000;
 /// Meshes with up to this many times the working resolution are matched as they are.
 pub const SIMPLIFY_ABOVE: usize = 10;
 
-/// The mesh to match for `fine` (cleaned, unit area): itself when it has at most
-/// `SIMPLIFY_ABOVE × working` vertices (or `working` is 0), else its simplification to
-/// `working` vertices, rescaled to unit area, with the simplification kept for the way back.
-pub fn working_mesh(
-    fine: &TriMesh,
-    working: usize,
-) -> Result<(Option<TriMesh>, Option<Simplified>), String> {
+/// The simplification to match instead of `fine` (cleaned, unit area): `None` when it has at
+/// most `SIMPLIFY_ABOVE × working` vertices (or `working` is 0), else its simplification to
+/// `working` vertices with the coarse mesh rescaled to unit area, as the network expects (the
+/// way back reads only its triangles, `kept` and `location`).
+pub fn working_mesh(fine: &TriMesh, working: usize) -> Result<Option<Simplified>, String> {
     if working == 0 || fine.n_vertices() <= SIMPLIFY_ABOVE.saturating_mul(working) {
-        return Ok((None, None));
+        return Ok(None);
     }
-    let s = simplify(fine, working.max(4)).map_err(|e| format!("simplification: {e}"))?;
-    let mut coarse = s.mesh.clone();
-    normalize_unit_area(&mut coarse).map_err(|e| format!("simplification: {e}"))?;
-    Ok((Some(coarse), Some(s)))
-}
-
-/// Every vertex of a mesh matched as it is, as a place on itself: a corner of one of its
-/// triangles.
-fn own_places(m: &TriMesh) -> Vec<(u32, [f64; 3])> {
-    let mut loc = vec![(u32::MAX, [1.0, 0.0, 0.0]); m.n_vertices()];
-    for (f, t) in m.faces().iter().enumerate() {
-        for (c, &v) in t.iter().enumerate() {
-            if loc[v as usize].0 == u32::MAX {
-                let mut w = [0.0; 3];
-                w[c] = 1.0;
-                loc[v as usize] = (f as u32, w);
-            }
-        }
-    }
-    loc
+    let mut s = simplify(fine, working.max(4)).map_err(|e| format!("simplification: {e}"))?;
+    normalize_unit_area(&mut s.mesh).map_err(|e| format!("simplification: {e}"))?;
+    Ok(Some(s))
 }
 
 /// The fine map `T₁₂` (one fine target vertex per fine source vertex) from the map `t12`
@@ -65,21 +46,18 @@ pub fn lift(
 ) -> Result<Vec<usize>, String> {
     // The fine target vertex of each working target vertex.
     let fine_b = |c: usize| sb.map_or(c, |s| s.kept[c] as usize);
-    if sa.is_none() && sb.is_none() {
-        return Ok(t12.to_vec());
-    }
-    let wa = sa.map_or(a, |s| &s.mesh);
-    let loc_a: Vec<(u32, [f64; 3])> = match sa {
-        Some(s) => s.location.iter().map(|l| (l.face, l.bary)).collect(),
-        None => own_places(a),
+    let Some(sa) = sa else {
+        // The source is matched as it is: each vertex's image is a fine target vertex.
+        return Ok(t12.iter().map(|&c| fine_b(c)).collect());
     };
+    let fa = sa.mesh.faces();
     let pts: Vec<f64> = b.vertices().iter().flatten().copied().collect();
     let tree = KdTree::new(&pts, 3).map_err(|e| e.to_string())?;
     let pb = b.vertices();
-    let fa = wa.faces();
     let bad = || "simplification: a vertex without a place on the coarse surface".to_string();
     let mut queries = Vec::with_capacity(3 * a.n_vertices());
-    for &(f, w) in &loc_a {
+    for l in &sa.location {
+        let (f, w) = (l.face, l.bary);
         let t = fa.get(f as usize).ok_or_else(bad)?;
         let mut y = [0.0; 3];
         for (c, &wc) in t.iter().zip(&w) {

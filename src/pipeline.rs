@@ -94,9 +94,7 @@ pub fn prepare(net: &DiffusionNet<f32>, data: ShapeData, what: &str) -> Result<P
 /// ZoomOut settings (`--zoomout`): the reference's commented-out variant.
 pub const ZOOMOUT: (usize, usize, usize) = (30, 100, 3);
 
-/// The vertex map `T₁₂` (one cleaned target vertex per cleaned source vertex). (The page's
-/// worker calls it; the command line uses [`vertex_map_and_fmap`].)
-#[allow(dead_code)]
+/// The vertex map `T₁₂` (one cleaned target vertex per cleaned source vertex).
 pub fn vertex_map(
     a: &Prepared,
     b: &Prepared,

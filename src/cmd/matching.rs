@@ -11,10 +11,10 @@
 
 use crate::load::{load, Loaded};
 use crate::multires::{lift, working_mesh};
-use crate::pipeline::{load_model, prepare, vertex_map_and_fmap, Prepared};
+use crate::pipeline::{load_model, prepare, vertex_map, vertex_map_and_fmap, Prepared};
 use crate::report::Report;
 use duofm_kernel::io::write_ply;
-use duofm_kernel::mesh::{Simplified, TriMesh};
+use duofm_kernel::mesh::Simplified;
 use duofm_kernel::precompute::precompute;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -56,14 +56,11 @@ struct Side {
 }
 
 /// Reads, cleans, normalises and (when it is large) simplifies one mesh.
-fn load_working(
-    path: &Path,
-    working: usize,
-) -> Result<(Loaded, Option<TriMesh>, Option<Simplified>), String> {
+fn load_working(path: &Path, working: usize) -> Result<(Loaded, Option<Simplified>), String> {
     let loaded = load(path, true)?;
-    let (coarse, simplified) =
+    let simplified =
         working_mesh(&loaded.mesh, working).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok((loaded, coarse, simplified))
+    Ok((loaded, simplified))
 }
 
 /// Both sides: reading and simplifying on two threads (natively; one after the other in a
@@ -89,21 +86,20 @@ fn prepared_pair(
     #[cfg(target_arch = "wasm32")]
     let (ra, rb) = (load_working(a, working), load_working(b, working));
     let t_read = t.elapsed().as_secs_f64() / 2.0;
-    let finish =
-        |path: &Path,
-         (loaded, coarse, simplified): (Loaded, Option<TriMesh>, Option<Simplified>)| {
-            let t = Instant::now();
-            let name = path.display();
-            let mesh = coarse.as_ref().unwrap_or(&loaded.mesh);
-            let d = precompute(mesh, 128, 0).map_err(|e| format!("{name}: {e}"))?;
-            let prepared = prepare(net, d, &name.to_string())?;
-            Ok::<Side, String>(Side {
-                loaded,
-                simplified,
-                prepared,
-                seconds: t_read + t.elapsed().as_secs_f64(),
-            })
-        };
+    // The read-and-simplify time is shared by both sides: each is given half of it.
+    let finish = |path: &Path, (loaded, simplified): (Loaded, Option<Simplified>)| {
+        let t = Instant::now();
+        let name = path.display();
+        let mesh = simplified.as_ref().map_or(&loaded.mesh, |s| &s.mesh);
+        let d = precompute(mesh, 128, 0).map_err(|e| format!("{name}: {e}"))?;
+        let prepared = prepare(net, d, &name.to_string())?;
+        Ok::<Side, String>(Side {
+            loaded,
+            simplified,
+            prepared,
+            seconds: t_read + t.elapsed().as_secs_f64(),
+        })
+    };
     Ok((finish(a, ra?)?, finish(b, rb?)?))
 }
 
@@ -175,7 +171,7 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
     std::fs::write(out, text).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     if let Some(co) = color_out {
         // B's vertices take the colour of the A vertex matched to them (the map B → A).
-        let (tc21, _) = vertex_map_and_fmap(pb, pa, d, refine)?;
+        let tc21 = vertex_map(pb, pa, d, refine)?;
         let t21 = lift(
             &lb.mesh,
             sb.simplified.as_ref(),

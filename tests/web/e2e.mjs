@@ -423,49 +423,47 @@ async function mainChecks() {
   await page.context().close();
 }
 
+// A generated torus pair (nu × nv vertices each, the target twisted) matched in a fresh page:
+// the page state, its result, the wall time from choosing the files and the renderer's peak.
+async function torusPair(name, nu, nv) {
+  const a = path.join(TMP, `torus-${name}.off`);
+  const b = path.join(TMP, `torus-${name}-twisted.off`);
+  fs.writeFileSync(a, makeTorus(nu, nv, 0));
+  fs.writeFileSync(b, makeTorus(nu, nv, 0.6));
+  const page = await newPage('?nodefault');
+  await waitState(page, ['ready'], 60000);
+  const t = Date.now();
+  const m = await matchFiles(page, a, b, 420000);
+  const run = { ...m, a, b, n: nu * nv, seconds: (Date.now() - t) / 1000, peak: rendererPeakBytes() };
+  run.ok = m.s === 'done' && m.r && m.r.map.length === run.n;
+  run.detail = run.ok
+    ? `${run.seconds.toFixed(1)} s, wasm memory ${JSON.stringify(m.r.memory)}, renderer peak RSS ${(run.peak / 2 ** 20).toFixed(0)} MiB`
+    : m.error;
+  await page.screenshot({ path: path.join(ART, `big-${name}.png`) });
+  await page.context().close();
+  return run;
+}
+
 async function bigCheck() {
-  // ---------- 8. a 50k-vertex pair ----------
-  if (process.env.WEB_SKIP_BIG !== '1') {
-    const ta = path.join(TMP, 'torus-50k.off');
-    const tb = path.join(TMP, 'torus-50k-twisted.off');
-    fs.writeFileSync(ta, makeTorus(250, 200, 0));
-    fs.writeFileSync(tb, makeTorus(250, 200, 0.6));
-    const page = await newPage('?nodefault');
-    await waitState(page, ['ready'], 60000);
-    const tBig = Date.now();
-    const m = await matchFiles(page, ta, tb, 420000);
-    const peak = rendererPeakBytes();
-    check('50k-vertex pair matched without crashing the tab', m.s === 'done' && m.r && m.r.map.length === 50000,
-      m.s === 'done' ? `${((Date.now() - tBig) / 1000).toFixed(1)} s, wasm memory ${JSON.stringify(m.r.memory)}, renderer peak RSS ${(peak / 2 ** 20).toFixed(0)} MiB` : m.error);
-    if (m.r) results.big = { vertices: m.r.vertices, timings: m.r.timings, memory: m.r.memory, rendererPeakRss: peak };
-    await page.screenshot({ path: path.join(ART, '9-50k.png') });
-    await page.context().close();
-    // ---------- 9. a 500k-vertex pair: simplified, matched, lifted back ----------
-    const ha = path.join(TMP, 'torus-500k.off');
-    const hb = path.join(TMP, 'torus-500k-twisted.off');
-    fs.writeFileSync(ha, makeTorus(1000, 500, 0));
-    fs.writeFileSync(hb, makeTorus(1000, 500, 0.6));
-    const page2 = await newPage('?nodefault');
-    await waitState(page2, ['ready'], 60000);
-    const tHuge = Date.now();
-    const h = await matchFiles(page2, ha, hb, 420000);
-    const seconds = (Date.now() - tHuge) / 1000;
-    const ok = h.s === 'done' && h.r && h.r.map.length === 500000;
-    check('500k-vertex pair simplified, matched and lifted back', ok && h.r.timings.simplify_source > 0,
-      ok ? `${seconds.toFixed(1)} s, wasm memory ${JSON.stringify(h.r.memory)}, timings ${JSON.stringify(h.r.timings)}` : h.error);
-    if (ok) {
-      results.huge = { seconds, timings: h.r.timings, memory: h.r.memory, rendererPeakRss: rendererPeakBytes() };
-      if (fs.existsSync(DUOFM_BIN)) {
-        const nat = nativeMatch(ha, hb, path.join(TMP, 'huge-native.txt'));
-        const c = compareMaps(h.r.map, nat.map);
-        results.huge.native = { seconds: nat.seconds, identical: c };
-        check('500k pair: browser map = native duofm match', c.fraction >= MIN_IDENTICAL_FRACTION,
-          `${c.same}/${c.n} identical; native ${JSON.stringify(nat.seconds)}`);
-      }
-    }
-    await page2.screenshot({ path: path.join(ART, '10-500k.png') });
-    await page2.context().close();
-  } else {
+  if (process.env.WEB_SKIP_BIG === '1') {
     log('skip the 50k- and 500k-vertex tests (WEB_SKIP_BIG=1)');
+    return;
+  }
+  // ---------- 8. a 50k-vertex pair, matched as it is ----------
+  const big = await torusPair('50k', 250, 200);
+  check('50k-vertex pair matched without crashing the tab', big.ok, big.detail);
+  if (big.r) results.big = { vertices: big.r.vertices, timings: big.r.timings, memory: big.r.memory, rendererPeakRss: big.peak };
+  // ---------- 9. a 500k-vertex pair: simplified, matched, lifted back ----------
+  const huge = await torusPair('500k', 1000, 500);
+  check('500k-vertex pair simplified, matched and lifted back', huge.ok && huge.r.timings.simplify_source > 0,
+    huge.ok ? `${huge.detail}, timings ${JSON.stringify(huge.r.timings)}` : huge.detail);
+  if (!huge.ok) return;
+  results.huge = { seconds: huge.seconds, timings: huge.r.timings, memory: huge.r.memory, rendererPeakRss: huge.peak };
+  if (fs.existsSync(DUOFM_BIN)) {
+    const nat = nativeMatch(huge.a, huge.b, path.join(TMP, 'huge-native.txt'));
+    const c = compareMaps(huge.r.map, nat.map);
+    results.huge.native = { seconds: nat.seconds, identical: c };
+    check('500k pair: browser map = native duofm match', c.fraction >= MIN_IDENTICAL_FRACTION,
+      `${c.same}/${c.n} identical; native ${JSON.stringify(nat.seconds)}`);
   }
 }

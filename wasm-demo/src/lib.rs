@@ -188,9 +188,8 @@ pub struct Shape {
     /// The precomputation before features are computed.
     data: Option<duofm_kernel::io::shape_npz::ShapeData>,
     prepared: Option<Prepared>,
-    /// The working mesh and its simplification, for a mesh above ten times the working
-    /// resolution (`multires::working_mesh`, as `duofm match`).
-    working: Option<duofm_kernel::mesh::TriMesh>,
+    /// The simplification matched instead of the mesh, for a mesh above ten times the
+    /// working resolution (`multires::working_mesh`, as `duofm match`).
     simplified: Option<duofm_kernel::mesh::Simplified>,
 }
 
@@ -215,6 +214,14 @@ impl Shape {
     pub fn loaded(&self) -> &Loaded {
         &self.loaded
     }
+
+    /// The mesh that is matched: the simplification's after [`Shape::simplify`] simplified
+    /// it, else the cleaned mesh.
+    fn working_mesh(&self) -> &duofm_kernel::mesh::TriMesh {
+        self.simplified
+            .as_ref()
+            .map_or(&self.loaded.mesh, |s| &s.mesh)
+    }
 }
 
 #[wasm_bindgen]
@@ -231,7 +238,6 @@ impl Shape {
             f2c,
             data: None,
             prepared: None,
-            working: None,
             simplified: None,
         })
     }
@@ -239,21 +245,11 @@ impl Shape {
     /// Simplifies the mesh to the working resolution when it has more than ten times as
     /// many vertices (`duofm match`'s `multires::working_mesh`); returns whether it did.
     pub fn simplify(&mut self) -> Result<bool, JsError> {
-        let (w, s) = multires::working_mesh(&self.loaded.mesh, multires::WORKING_VERTICES)
+        self.simplified = multires::working_mesh(&self.loaded.mesh, multires::WORKING_VERTICES)
             .map_err(|e| js_err(format!("{}: {e}", self.name)))?;
-        self.working = w;
-        self.simplified = s;
         self.data = None;
         self.prepared = None;
         Ok(self.simplified.is_some())
-    }
-
-    /// Vertices of the mesh that is matched: the working mesh after [`Shape::simplify`]
-    /// simplified it, else the cleaned mesh.
-    pub fn n_working_vertices(&self) -> usize {
-        self.working
-            .as_ref()
-            .map_or(self.loaded.mesh.n_vertices(), |m| m.n_vertices())
     }
 
     /// The file name given to [`Shape::parse`].
@@ -360,8 +356,8 @@ impl Shape {
     /// Operators and the 128 smallest Laplacian eigenpairs (`precompute(mesh, 128, 0)`,
     /// as `duofm match`).
     pub fn precompute(&mut self) -> Result<(), JsError> {
-        let mesh = self.working.as_ref().unwrap_or(&self.loaded.mesh);
-        let d = precompute(mesh, K_EIG, 0).map_err(|e| js_err(format!("{}: {e}", self.name)))?;
+        let d = precompute(self.working_mesh(), K_EIG, 0)
+            .map_err(|e| js_err(format!("{}: {e}", self.name)))?;
         self.data = Some(d);
         self.prepared = None;
         Ok(())
@@ -573,7 +569,7 @@ fn add_complex(shape: &mut Shape) -> Result<(), JsError> {
     let name = shape.name.clone();
     let e = |err: Error| js_err(format!("{name}: {err}"));
     // The mesh that was precomputed: the working mesh of a simplified shape.
-    let mesh = shape.working.as_ref().unwrap_or(&shape.loaded.mesh);
+    let mesh = shape.working_mesh();
     let ops = ShapeOperators::compute(mesh).map_err(e)?;
     let c = generalized_smallest(
         &ops.connection_laplacian,

@@ -35,6 +35,7 @@ use alloc::vec::Vec;
 use core::cmp::{Ordering, Reverse};
 
 use crate::error::{Error, Result};
+use crate::mesh::topology::{edge_face_counts, DisjointSets};
 use crate::mesh::tri_mesh_ops::{cross, dot, sub};
 use crate::mesh::TriMesh;
 
@@ -188,10 +189,20 @@ struct State<'a> {
     tie: f64,
     /// Neighbour scratch.
     nu: Vec<u32>,
+    /// Candidate scratch of [`State::best`].
+    cand: Vec<(f64, u32)>,
     nv: Vec<u32>,
 }
 
 impl State<'_> {
+    /// The cost of the collapse `u → v`: `(Q_u + Q_v)(x_v)` plus the tie-break on `|e|²`.
+    fn cost(&self, u: u32, v: u32) -> f64 {
+        let mut q = self.quadric[u as usize];
+        q.add(&self.quadric[v as usize]);
+        let e = sub(self.pos[v as usize], self.pos[u as usize]);
+        q.eval(self.pos[v as usize]) + self.tie * dot(e, e)
+    }
+
     /// The sorted neighbours of `u` into `out`.
     fn neighbours(&self, u: u32, out: &mut Vec<u32>) {
         out.clear();
@@ -307,10 +318,7 @@ impl State<'_> {
         self.neighbours(u, &mut nu);
         let mut out: Option<(f64, u32)> = None;
         for &v in &nu {
-            let mut q = self.quadric[u as usize];
-            q.add(&self.quadric[v as usize]);
-            let e = sub(self.pos[v as usize], self.pos[u as usize]);
-            let c = q.eval(self.pos[v as usize]) + self.tie * dot(e, e);
+            let c = self.cost(u, v);
             if c.is_finite() && out.is_none_or(|(b, _)| c < b) {
                 out = Some((c, v));
             }
@@ -323,15 +331,9 @@ impl State<'_> {
     fn best(&mut self, u: u32) -> Option<(f64, u32)> {
         let mut nu = core::mem::take(&mut self.nu);
         self.neighbours(u, &mut nu);
-        let mut cand: Vec<(f64, u32)> = nu
-            .iter()
-            .map(|&v| {
-                let mut q = self.quadric[u as usize];
-                q.add(&self.quadric[v as usize]);
-                let e = sub(self.pos[v as usize], self.pos[u as usize]);
-                (q.eval(self.pos[v as usize]) + self.tie * dot(e, e), v)
-            })
-            .collect();
+        let mut cand = core::mem::take(&mut self.cand);
+        cand.clear();
+        cand.extend(nu.iter().map(|&v| (self.cost(u, v), v)));
         cand.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut out = None;
         for &(c, v) in &cand {
@@ -341,6 +343,7 @@ impl State<'_> {
             }
         }
         self.nu = nu;
+        self.cand = cand;
         out
     }
 }
@@ -380,69 +383,47 @@ pub fn simplify(mesh: &TriMesh, target: usize) -> Result<Simplified> {
         }
     }
     // Edges: boundary (one face) and non-manifold (three or more).
-    let mut edges: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * faces.len());
-    for (f, t) in faces.iter().enumerate() {
-        for c in 0..3 {
-            let (a, b) = (t[c], t[(c + 1) % 3]);
-            edges.push((a.min(b), a.max(b), f as u32));
-        }
-    }
-    edges.sort_unstable();
     let mut boundary = vec![false; n];
     let mut locked = vec![false; n];
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j].0 == edges[i].0 && edges[j].1 == edges[i].1 {
-            j += 1;
-        }
-        let (a, b) = (edges[i].0 as usize, edges[i].1 as usize);
-        match j - i {
+    for (a, b, count) in edge_face_counts(mesh) {
+        let (ai, bi) = (a as usize, b as usize);
+        match count {
             1 => {
-                boundary[a] = true;
-                boundary[b] = true;
-                let t = faces[edges[i].2 as usize];
-                let p = t.map(|w| pos[w as usize]);
+                boundary[ai] = true;
+                boundary[bi] = true;
+                // The edge's one triangle.
+                let Some(&f) = inc[ai].iter().find(|&&f| faces[f as usize].contains(&b)) else {
+                    continue;
+                };
+                let p = faces[f as usize].map(|w| pos[w as usize]);
                 let nrm = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-                let e = sub(pos[b], pos[a]);
+                let e = sub(pos[bi], pos[ai]);
                 let m = cross(e, nrm);
                 let lm = libm::sqrt(dot(m, m));
                 if lm > 0.0 {
                     let mh = m.map(|x| x / lm);
                     let q = Quadric::plane(
-                        [mh[0], mh[1], mh[2], -dot(mh, pos[a])],
+                        [mh[0], mh[1], mh[2], -dot(mh, pos[ai])],
                         BOUNDARY_WEIGHT * dot(e, e),
                     );
-                    quadric[a].add(&q);
-                    quadric[b].add(&q);
+                    quadric[ai].add(&q);
+                    quadric[bi].add(&q);
                 }
             }
             2 => {}
             _ => {
-                locked[a] = true;
-                locked[b] = true;
+                locked[ai] = true;
+                locked[bi] = true;
             }
         }
-        i = j;
     }
-    // Connected components (union–find over the faces).
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
+    // Connected components.
+    let mut sets = DisjointSets::new(n);
     for t in &faces {
-        for c in 1..3 {
-            let (a, b) = (find(&mut parent, t[0]), find(&mut parent, t[c]));
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-            }
-        }
+        sets.union(t[0], t[1]);
+        sets.union(t[0], t[2]);
     }
-    let comp: Vec<u32> = (0..n as u32).map(|v| find(&mut parent, v)).collect();
+    let comp: Vec<u32> = (0..n as u32).map(|v| sets.find(v)).collect();
     let mut comp_size = vec![0u32; n];
     for &c in &comp {
         comp_size[c as usize] += 1;
@@ -473,6 +454,7 @@ pub fn simplify(mesh: &TriMesh, target: usize) -> Result<Simplified> {
         comp_size,
         nu: Vec::new(),
         nv: Vec::new(),
+        cand: Vec::new(),
     };
     let mut alive = vec![true; n];
     let mut collapsed_into = vec![u32::MAX; n];
@@ -555,10 +537,7 @@ pub fn simplify(mesh: &TriMesh, target: usize) -> Result<Simplified> {
             if q.target[wi] == u || q.target[wi] == v {
                 q.renew(w, &mut st);
             } else if nu_before.binary_search(&w).is_ok() {
-                let mut qw = st.quadric[wi];
-                qw.add(&st.quadric[vi]);
-                let e = sub(pos[vi], pos[wi]);
-                let cost = qw.eval(pos[vi]) + st.tie * dot(e, e);
+                let cost = st.cost(w, v);
                 if cost < q.cost[wi] {
                     q.offer(w, v, cost);
                 }
