@@ -1,12 +1,12 @@
-//! The matching pipeline shared by `duofm match` and `duofm eval`: a shape's features
-//! from the network, the functional map of a pair, and the vertex map (optionally refined
-//! by ZoomOut).
+//! The matching pipeline shared by `duofm match` and `duofm eval`: the shipped model, and
+//! the kernel's matching glue (`duofm_kernel::matching`) with errors that name the shape.
 
-use duofm_kernel::correspondence::{map_from_fmap, zoomout};
-use duofm_kernel::descriptors::{wks, WksParams};
-use duofm_kernel::fmap::{pair_loss, FmapParams, PairOutput, PairShape};
+use duofm_kernel::descriptors::WksParams;
+use duofm_kernel::fmap::PairOutput;
 use duofm_kernel::io::shape_npz::ShapeData;
-use duofm_kernel::nn::{DiffusionNet, Mode, ShapeInput, Tape};
+use duofm_kernel::matching::match_params;
+pub use duofm_kernel::matching::Prepared;
+use duofm_kernel::nn::DiffusionNet;
 use std::path::Path;
 
 /// The model shipped with the project (`models/duofm-faust.safetensors`).
@@ -26,73 +26,26 @@ pub fn load_model(path: Option<&Path>) -> Result<DiffusionNet<f32>, String> {
         .map_err(|e| format!("{name}: {e}"))
 }
 
-/// A shape ready for matching: its precomputation, features and map-layer data.
-pub struct Prepared {
-    /// The precomputation (cleaned, unit-area mesh).
-    pub data: ShapeData,
-    /// Network output, `n × 128`.
-    pub features: Vec<f64>,
-    /// Map-layer data (no complex basis).
-    pub pair: PairShape,
-}
-
-/// Runs the network on a precomputed shape.
+/// Runs the network on a precomputed shape (`duofm_kernel::matching::prepare` on both
+/// threads: the shapes are prepared one after the other).
 pub fn prepare(net: &DiffusionNet<f32>, data: ShapeData, what: &str) -> Result<Prepared, String> {
     let n = data.n();
-    let e = |err: duofm_kernel::Error| format!("{what}: {err}");
-    let k = FmapParams::default().k;
+    let k = match_params().k;
     if data.evals.len() < k {
         return Err(format!(
             "{what}: the mesh has {n} vertices ({} eigenpairs); matching needs at least {k} (the size of the functional map)",
             data.evals.len()
         ));
     }
-    let input = ShapeInput::<f32>::from_f64(
-        &data.evecs,
-        &data.evals,
-        &data.mass,
-        &data.grad_x,
-        &data.grad_y,
-    )
-    .map_err(e)?;
-    let w: Vec<f32> = wks(&data.evals, &data.evecs, n, &WksParams::default())
-        .map_err(e)?
-        .iter()
-        .map(|&v| v as f32)
-        .collect();
-    if net.config.c_in != w.len() / n.max(1) {
+    let ne = WksParams::default().n_energies;
+    if net.config.c_in != ne {
         return Err(format!(
-            "{what}: the model expects {} input channels, WKS has {}",
-            net.config.c_in,
-            w.len() / n.max(1)
+            "{what}: the model expects {} input channels, WKS has {ne}",
+            net.config.c_in
         ));
     }
-    let mut out = vec![0.0f32; n * net.config.c_out];
-    // The shapes are prepared one after the other: the network's products may use both
-    // threads.
-    net.forward(
-        &input,
-        &w,
-        Mode::Infer,
-        &mut Tape::with_threads(2),
-        &mut out,
-    )
-    .map_err(e)?;
-    let fm = FmapParams {
-        kq: 0,
-        ..FmapParams::default()
-    };
-    let pair =
-        PairShape::new(&data.evecs, &data.evals, &data.mass, Vec::new(), &[], &fm).map_err(e)?;
-    Ok(Prepared {
-        features: out.iter().map(|&v| v as f64).collect(),
-        pair,
-        data,
-    })
+    duofm_kernel::matching::prepare(net, data, 2).map_err(|e| format!("{what}: {e}"))
 }
-
-/// ZoomOut settings (`--zoomout`): the reference's commented-out variant.
-pub const ZOOMOUT: (usize, usize, usize) = (30, 100, 3);
 
 /// The vertex map `T₁₂` (one cleaned target vertex per cleaned source vertex).
 pub fn vertex_map(
@@ -111,41 +64,5 @@ pub fn vertex_map_and_fmap(
     d: usize,
     refine: bool,
 ) -> Result<(Vec<usize>, PairOutput), String> {
-    let fm = FmapParams {
-        kq: 0,
-        ..FmapParams::default()
-    };
-    let o = pair_loss(&a.pair, &b.pair, &a.features, &b.features, d, &fm, None)
-        .map_err(|e| e.to_string())?;
-    let (ka, kb) = (a.data.evals.len(), b.data.evals.len());
-    let mut t = map_from_fmap(
-        &a.data.evecs,
-        a.data.n(),
-        ka,
-        &b.data.evecs,
-        b.data.n(),
-        kb,
-        &o.c,
-        fm.k,
-    )
-    .map_err(|e| e.to_string())?;
-    if refine {
-        let (k0, k1, step) = ZOOMOUT;
-        let k1 = k1.min(ka).min(kb);
-        zoomout(
-            &a.data.evecs,
-            a.data.n(),
-            ka,
-            &a.data.mass,
-            &b.data.evecs,
-            b.data.n(),
-            kb,
-            &mut t,
-            k0.min(k1),
-            k1,
-            step,
-        )
-        .map_err(|e| e.to_string())?;
-    }
-    Ok((t, o))
+    duofm_kernel::matching::vertex_map_and_fmap(a, b, d, refine).map_err(|e| e.to_string())
 }

@@ -21,7 +21,9 @@
 //!   Laplacian and the complex 1-ring gradient);
 //! - [`correspondence`]: vertex maps and their evaluation (exact k-d tree nearest
 //!   neighbours, Dijkstra geodesics on the edge graph, `.vts` ground truth, geodesic
-//!   error and mirror fraction).
+//!   error and mirror fraction);
+//! - [`matching`]: a pair matched with a trained network (features, `C`, `T₁₂`), the
+//!   glue every host shares.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
@@ -38,6 +40,7 @@ pub mod error;
 pub mod fmap;
 pub mod geometry;
 pub mod io;
+pub mod matching;
 pub mod mesh;
 mod multiversion;
 pub mod nn;
