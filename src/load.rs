@@ -23,9 +23,9 @@ pub struct Loaded {
     pub normalization: Option<Normalization>,
 }
 
-/// Reads `path` and prepares it.
+/// Reads `path` and prepares it ([`prepare`]).
 pub fn load(path: &Path, normalize: bool) -> Result<Loaded, String> {
-    let name = path.display();
+    let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {name}: {e}"))?;
     let fmt = path
         .to_str()
@@ -33,6 +33,31 @@ pub fn load(path: &Path, normalize: bool) -> Result<Loaded, String> {
         .or_else(|| MeshFormat::sniff(&bytes));
     let read =
         read_mesh(&bytes, fmt, &ReadLimits::default()).map_err(|e| format!("{name}: {e}"))?;
+    prepare(read, &name, normalize)
+}
+
+/// A mesh given as arrays (a host's vertices and triangles, 0-based), prepared as a file
+/// would be ([`prepare`]); `name` is used in messages.
+pub fn from_arrays(
+    vertices: Vec<[f64; 3]>,
+    faces: Vec<[u32; 3]>,
+    name: &str,
+    normalize: bool,
+) -> Result<Loaded, String> {
+    let source_faces = faces.len();
+    let mesh = TriMesh::new(vertices, faces).map_err(|e| format!("{name}: {e}"))?;
+    let read = ReadMesh {
+        mesh,
+        source_faces,
+        polygons: 0,
+        colors: None,
+    };
+    prepare(read, name, normalize)
+}
+
+/// Topology, clean-up, topology again and (optionally) the unit-area normalisation of a
+/// mesh as read; `name` is used in messages.
+pub fn prepare(read: ReadMesh, name: &str, normalize: bool) -> Result<Loaded, String> {
     let raw_topology = topology(&read.mesh);
     let (mut mesh, report) = clean(&read.mesh).map_err(|e| format!("{name}: {e}"))?;
     // When clean-up changed nothing, the input's topology serves (a millisecond or more

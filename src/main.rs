@@ -5,11 +5,7 @@
 mod cache;
 mod cmd;
 mod heap;
-mod load;
-mod multires;
 mod npz_out;
-mod pipeline;
-mod report;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

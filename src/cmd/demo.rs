@@ -33,7 +33,7 @@ pub fn demo(out_dir: &Path, level: u32, model: Option<&Path>, zoomout: bool) -> 
             color_out: Some(&colored),
             refine: zoomout,
             json: false,
-            working: crate::multires::WORKING_VERTICES,
+            working: duofm::multires::WORKING_VERTICES,
         },
     )?;
     let t12: Vec<usize> = std::fs::read_to_string(&map)

@@ -6,8 +6,8 @@
 
 use crate::cache::precomputed;
 use crate::cmd::train::mesh_files;
-use crate::pipeline::{load_model, prepare, vertex_map_and_fmap, Prepared};
-use crate::report::Report;
+use duofm::pipeline::{load_model, prepare, vertex_map_and_fmap, Prepared};
+use duofm::report::Report;
 use duofm_kernel::correspondence::{
     geodesic_errors, geodesic_matrix, mirror_fraction, parse_vts, DistanceMatrix, EdgeGraph,
 };

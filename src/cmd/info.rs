@@ -1,6 +1,6 @@
 //! `duofm info MESH [--json]`.
 
-use crate::load::load;
+use duofm::load::load;
 use duofm_kernel::mesh::Topology;
 use serde_json::{json, Value};
 use std::path::Path;

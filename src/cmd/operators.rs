@@ -1,8 +1,8 @@
 //! `duofm operators MESH --out FILE.npz [--no-normalize] [--k K] [--kq KQ]` and
 //! `duofm spectrum` (the same with `--k 128 --kq 20` by default).
 
-use crate::load::load;
 use crate::npz_out::{csr, dense, ToNpy};
+use duofm::load::load;
 use duofm_kernel::eigen::{generalized_smallest_with, EigenPairs, SpectrumParams};
 use duofm_kernel::geometry::ShapeOperators;
 use duofm_kernel::io::npy::NpyData;
@@ -210,7 +210,7 @@ fn edge_analysis(mesh: &duofm_kernel::mesh::TriMesh) -> duofm_kernel::Result<Ldl
 
 /// The archive with the mesh and its operators (every array but the spectra).
 fn operator_arrays(
-    l: &crate::load::Loaded,
+    l: &duofm::load::Loaded,
     ops: &ShapeOperators,
     extra: usize,
 ) -> Result<NpzWriter, String> {

@@ -6,7 +6,8 @@
 //! unsupervised DUO-FM loss. The page runs all of it in Web Workers (`www/worker.js`).
 //!
 //! **The matching logic is the CLI's own source**, not a copy: `src/load.rs`,
-//! `src/pipeline.rs` and `src/cmd/matching.rs` of the `duofm` package are compiled into
+//! `src/pipeline.rs`, `src/multires.rs`, `src/matcher.rs` and `src/report.rs` of the `duofm`
+//! package are compiled into
 //! this crate as modules (`#[path]`), so the browser's map is computed by exactly the code
 //! behind `duofm match` (features → `C` → `T₁₂` → optional ZoomOut → the source file's
 //! vertex order, indexing the target file's vertices). Only reading bytes instead of a
@@ -22,8 +23,8 @@
 #[path = "../../src/load.rs"]
 mod load;
 #[allow(dead_code)]
-#[path = "../../src/cmd/matching.rs"]
-mod matching;
+#[path = "../../src/matcher.rs"]
+mod matcher;
 #[allow(dead_code)]
 #[path = "../../src/multires.rs"]
 mod multires;
@@ -42,7 +43,7 @@ use duofm_kernel::eigen::{generalized_smallest, SpectrumParams};
 use duofm_kernel::fmap::FmapParams;
 use duofm_kernel::geometry::ShapeOperators;
 use duofm_kernel::io::{read_mesh, write_ply, MeshFormat, ReadLimits};
-use duofm_kernel::mesh::{clean, normalize_unit_area, topology};
+use duofm_kernel::mesh::normalize_unit_area;
 use duofm_kernel::nn::DiffusionNet;
 use duofm_kernel::precompute::precompute;
 use duofm_kernel::train::{TrainShape, Trainer};
@@ -122,7 +123,7 @@ fn read_error(e: Error, bytes: &[u8], name: &str, fmt: Option<MeshFormat>) -> St
 }
 
 /// `crate::load::load` for bytes: read (format from the name's extension, else sniffed),
-/// topology, clean-up, topology, unit-area normalisation.
+/// then `load::prepare` (topology, clean-up, unit-area normalisation).
 pub fn load_bytes(bytes: &[u8], name: &str, max_vertices: usize) -> Result<Loaded, String> {
     if bytes.is_empty() {
         return Err(format!("{name}: the file is empty"));
@@ -134,18 +135,7 @@ pub fn load_bytes(bytes: &[u8], name: &str, max_vertices: usize) -> Result<Loade
     };
     let fmt = MeshFormat::from_extension(name).or_else(|| MeshFormat::sniff(bytes));
     let read = read_mesh(bytes, fmt, &limits).map_err(|e| read_error(e, bytes, name, fmt))?;
-    let raw_topology = topology(&read.mesh);
-    let (mut mesh, report) = clean(&read.mesh).map_err(|e| format!("{name}: {e}"))?;
-    let topo = topology(&mesh);
-    let normalization = Some(normalize_unit_area(&mut mesh).map_err(|e| format!("{name}: {e}"))?);
-    Ok(Loaded {
-        read,
-        raw_topology,
-        mesh,
-        report,
-        topology: topo,
-        normalization,
-    })
+    load::prepare(read, name, true)
 }
 
 /// A DiffusionNet (the shipped model or a fine-tuned one).
@@ -183,7 +173,7 @@ impl Model {
 pub struct Shape {
     name: String,
     loaded: Loaded,
-    /// For each file vertex, its cleaned index (`matching::file_to_clean`).
+    /// For each file vertex, its cleaned index (`matcher::file_to_clean`).
     f2c: Vec<usize>,
     /// The precomputation before features are computed.
     data: Option<duofm_kernel::io::shape_npz::ShapeData>,
@@ -231,7 +221,7 @@ impl Shape {
     /// `max_vertices` vertices are refused with "mesh too large".
     pub fn parse(bytes: &[u8], name: &str, max_vertices: u32) -> Result<Shape, JsError> {
         let loaded = load_bytes(bytes, name, max_vertices as usize).map_err(js_err)?;
-        let f2c = matching::file_to_clean(&loaded);
+        let f2c = matcher::file_to_clean(&loaded);
         Ok(Shape {
             name: name.to_string(),
             loaded,
@@ -518,16 +508,16 @@ impl MatchResult {
     }
 
     /// RGB per source file vertex: the colour of its cleaned position
-    /// (`matching::coordinate_colors`, as `duofm match --color-out`).
+    /// (`matcher::coordinate_colors`, as `duofm match --color-out`).
     pub fn source_colors(&self, a: &Shape) -> Vec<u8> {
-        let ca = matching::coordinate_colors(a.loaded.mesh.vertices());
+        let ca = matcher::coordinate_colors(a.loaded.mesh.vertices());
         a.f2c.iter().flat_map(|&c| ca[c]).collect()
     }
 
     /// RGB per target file vertex: the colour of its match on the source.
     pub fn target_colors(&self, a: &Shape, b: &Shape) -> Result<Vec<u8>, JsError> {
         let t21 = self.check(a, b)?;
-        let ca = matching::coordinate_colors(a.loaded.mesh.vertices());
+        let ca = matcher::coordinate_colors(a.loaded.mesh.vertices());
         Ok(b.f2c.iter().flat_map(|&c| ca[t21[c]]).collect())
     }
 
@@ -547,7 +537,7 @@ impl MatchResult {
     /// `duofm match --color-out` writes).
     pub fn colored_target_ply(&self, a: &Shape, b: &Shape) -> Result<Vec<u8>, JsError> {
         let t21 = self.check(a, b)?;
-        let ca = matching::coordinate_colors(a.loaded.mesh.vertices());
+        let ca = matcher::coordinate_colors(a.loaded.mesh.vertices());
         let colors: Vec<[u8; 3]> = b.f2c.iter().map(|&c| ca[t21[c]]).collect();
         write_ply(&b.loaded.read.mesh, Some(&colors)).map_err(js_err)
     }

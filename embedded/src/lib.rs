@@ -1,0 +1,101 @@
+//! # duofm-embedded
+//!
+//! The kernel on a microcontroller: the computation of the firmware in `src/main.rs`, as a
+//! `no_std` library so that the same code also runs natively (the host build of the same
+//! binary) and the two maps can be compared.
+//!
+//! [`match_pair`] does what `duofm match` does for a pair, with the kernel's shared glue
+//! and one thread: each mesh is read from bytes (`io::read_mesh`), cleaned and scaled to
+//! unit area, gets its operators and 128 Laplacian eigenpairs (`precompute`), goes through
+//! the shipped DiffusionNet (`matching::prepare`), and the pair's functional map gives the
+//! vertex map (`matching::vertex_map_and_fmap`, without ZoomOut). [`MESH_A`], [`MESH_B`]
+//! (the pair of [`pair`], made by `build.rs`) and [`MODEL`] (`models/duofm-faust.safetensors`)
+//! are embedded in the image.
+#![no_std]
+
+extern crate alloc;
+
+pub mod pair;
+pub mod peak;
+
+use alloc::vec::Vec;
+use core::fmt::{self, Write};
+use duofm_kernel::io::crc32::crc32;
+use duofm_kernel::io::{read_mesh, MeshFormat, ReadLimits};
+use duofm_kernel::matching::{prepare, vertex_map_and_fmap, Prepared};
+use duofm_kernel::mesh::{clean, normalize_unit_area, TriMesh};
+use duofm_kernel::nn::DiffusionNet;
+use duofm_kernel::precompute::precompute;
+use duofm_kernel::Result;
+
+include!(concat!(env!("OUT_DIR"), "/config.rs"));
+
+/// The shipped model (f32 safetensors, PyTorch DiffusionNet's names).
+pub static MODEL: &[u8] = include_bytes!("../../models/duofm-faust.safetensors");
+/// The pair's source mesh, binary PLY (see [`pair`]).
+pub static MESH_A: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/a.ply"));
+/// The pair's target mesh, binary PLY: the source bent and twisted, same connectivity.
+pub static MESH_B: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/b.ply"));
+
+/// Laplacian eigenpairs per shape, as `duofm match` computes them.
+pub const K: usize = 128;
+
+/// The result of [`match_pair`].
+pub struct Outcome {
+    /// Vertices of the source and the target after clean-up.
+    pub vertices: (usize, usize),
+    /// `T₁₂`: one target vertex per source vertex (cleaned vertex order).
+    pub map: Vec<usize>,
+    /// CRC-32 of the map as little-endian `u32`s.
+    pub crc32: u32,
+    /// Source vertices sent to the target vertex of the same index (the pair's ground
+    /// truth is the identity).
+    pub identity: usize,
+}
+
+/// Reads a mesh from bytes (format sniffed), cleans it and scales it to unit area, as the
+/// command-line tool does.
+pub fn load(bytes: &[u8]) -> Result<TriMesh> {
+    let read = read_mesh(bytes, MeshFormat::sniff(bytes), &ReadLimits::default())?;
+    let (mut mesh, _) = clean(&read.mesh)?;
+    normalize_unit_area(&mut mesh)?;
+    Ok(mesh)
+}
+
+fn prepared(net: &DiffusionNet<f32>, bytes: &[u8]) -> Result<Prepared> {
+    let mesh = load(bytes)?;
+    let data = precompute(&mesh, K, 0)?;
+    drop(mesh);
+    prepare(net, data, 1)
+}
+
+/// Matches mesh `a` to mesh `b` (file bytes) with the model `model` (safetensors bytes).
+pub fn match_pair(a: &[u8], b: &[u8], model: &[u8]) -> Result<Outcome> {
+    let (net, _) = DiffusionNet::<f32>::from_safetensors(model, 0.5)?;
+    let d = net.config.c_out;
+    let pa = prepared(&net, a)?;
+    let pb = prepared(&net, b)?;
+    // The network's 2 MB of weights are not needed for the map.
+    drop(net);
+    let (map, _) = vertex_map_and_fmap(&pa, &pb, d, false)?;
+    let bytes: Vec<u8> = map.iter().flat_map(|&t| (t as u32).to_le_bytes()).collect();
+    Ok(Outcome {
+        vertices: (pa.data.n(), pb.data.n()),
+        crc32: crc32(&bytes),
+        identity: map.iter().enumerate().filter(|&(i, &t)| i == t).count(),
+        map,
+    })
+}
+
+/// Writes the outcome as the lines that firmware and host print and `scripts/ci/embedded.sh`
+/// compares: the vertex counts, the map's length and CRC-32, its first entries.
+pub fn report(o: &Outcome, w: &mut impl Write) -> fmt::Result {
+    writeln!(w, "vertices: {} -> {}", o.vertices.0, o.vertices.1)?;
+    writeln!(w, "map: {} entries, crc32 {:08x}", o.map.len(), o.crc32)?;
+    write!(w, "map head:")?;
+    for t in o.map.iter().take(8) {
+        write!(w, " {t}")?;
+    }
+    writeln!(w)?;
+    writeln!(w, "identity: {} of {}", o.identity, o.map.len())
+}

@@ -1,0 +1,152 @@
+//! A pair matched in memory, as `duofm match` matches two files: each side's working mesh
+//! (its simplification when it is large, `crate::multires`), precomputed and run through
+//! the network (`crate::pipeline`), the map between the working meshes, lifted back to every
+//! cleaned vertex and then to the files' own vertex order, with the map's health report
+//! (`crate::report`). The command line, the C library and the Python package call these.
+
+use crate::load::Loaded;
+use crate::multires::{lift, working_mesh};
+use crate::pipeline::{prepare, vertex_map_and_fmap, Prepared};
+use crate::report::Report;
+use duofm_kernel::mesh::{Simplified, TriMesh};
+use duofm_kernel::nn::DiffusionNet;
+use duofm_kernel::precompute::precompute;
+
+/// Size of the Laplacian basis of a matched shape.
+pub const K_EIG: usize = 128;
+
+/// For each vertex of the input file, its cleaned index (dropped vertices take their
+/// nearest kept vertex, by the file's coordinates).
+pub fn file_to_clean(l: &Loaded) -> Vec<usize> {
+    let nin = l.read.mesh.n_vertices();
+    let inv = l.report.inverse_map(nin);
+    let verts = l.read.mesh.vertices();
+    let kept: Vec<usize> = (0..nin).filter(|&v| inv[v].is_some()).collect();
+    (0..nin)
+        .map(|v| match inv[v] {
+            Some(c) => c as usize,
+            None => {
+                let p = verts[v];
+                let best = kept
+                    .iter()
+                    .min_by(|&&a, &&b| {
+                        let d = |q: [f64; 3]| (0..3).map(|i| (q[i] - p[i]).powi(2)).sum::<f64>();
+                        d(verts[a]).total_cmp(&d(verts[b]))
+                    })
+                    .copied()
+                    .unwrap_or(0);
+                inv[best].map(|c| c as usize).unwrap_or(0)
+            }
+        })
+        .collect()
+}
+
+/// A smooth colour of a mesh's coordinates (each axis of the bounding box to one channel).
+pub fn coordinate_colors(v: &[[f64; 3]]) -> Vec<[u8; 3]> {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in v {
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    v.iter()
+        .map(|p| {
+            let mut c = [0u8; 3];
+            for i in 0..3 {
+                let t = if hi[i] > lo[i] {
+                    (p[i] - lo[i]) / (hi[i] - lo[i])
+                } else {
+                    0.5
+                };
+                c[i] = (30.0 + 210.0 * t).round() as u8;
+            }
+            c
+        })
+        .collect()
+}
+
+/// One side of a pair: the mesh as loaded (cleaned, unit area), its simplification when it
+/// is larger than the working resolution, and the working mesh prepared for matching.
+pub struct Side {
+    /// The mesh as read and cleaned.
+    pub loaded: Loaded,
+    /// Its simplification, when the working mesh is not the mesh itself.
+    pub simplified: Option<Simplified>,
+    /// The working mesh's precomputation and features.
+    pub prepared: Prepared,
+}
+
+impl Side {
+    /// Simplifies `loaded` when it is larger than `working` (`crate::multires`; 0: never),
+    /// then [`Side::prepare`]s it.
+    pub fn new(
+        loaded: Loaded,
+        working: usize,
+        net: &DiffusionNet<f32>,
+        name: &str,
+    ) -> Result<Side, String> {
+        let simplified = working_mesh(&loaded.mesh, working).map_err(|e| format!("{name}: {e}"))?;
+        Side::prepare(loaded, simplified, net, name)
+    }
+
+    /// The operators and spectrum of the working mesh ([`K_EIG`] eigenpairs) and its
+    /// features from `net`.
+    pub fn prepare(
+        loaded: Loaded,
+        simplified: Option<Simplified>,
+        net: &DiffusionNet<f32>,
+        name: &str,
+    ) -> Result<Side, String> {
+        let mesh = simplified.as_ref().map_or(&loaded.mesh, |s| &s.mesh);
+        let d = precompute(mesh, K_EIG, 0).map_err(|e| format!("{name}: {e}"))?;
+        let prepared = prepare(net, d, name)?;
+        Ok(Side {
+            loaded,
+            simplified,
+            prepared,
+        })
+    }
+
+    /// The mesh the network saw.
+    pub fn working_mesh(&self) -> &TriMesh {
+        self.simplified
+            .as_ref()
+            .map_or(&self.loaded.mesh, |s| &s.mesh)
+    }
+}
+
+/// A solved direction `a → b`.
+pub struct Matched {
+    /// One cleaned vertex of `b` per cleaned vertex of `a`.
+    pub clean: Vec<usize>,
+    /// The health report of the map between the working meshes.
+    pub report: Report,
+}
+
+impl Matched {
+    /// The map in the files' terms: one 0-based vertex of `b`'s file per vertex of `a`'s
+    /// file, in `a`'s file order (`duofm match`'s output).
+    pub fn file_map(&self, a: &Side, b: &Side) -> Vec<u32> {
+        file_to_clean(&a.loaded)
+            .into_iter()
+            .map(|c| b.loaded.report.vertex_map[self.clean[c]])
+            .collect()
+    }
+}
+
+/// The map `a → b` (`d`: the network's output width, `refine`: ZoomOut) between the working
+/// meshes, its health report, and the map lifted back to every cleaned vertex.
+pub fn match_sides(a: &Side, b: &Side, d: usize, refine: bool) -> Result<Matched, String> {
+    let (tc, fmap) = vertex_map_and_fmap(&a.prepared, &b.prepared, d, refine)?;
+    let report = Report::new(&a.prepared.data, &b.prepared.data, &tc, &fmap)?;
+    let clean = lift(
+        &a.loaded.mesh,
+        a.simplified.as_ref(),
+        &b.loaded.mesh,
+        b.simplified.as_ref(),
+        &tc,
+    )?;
+    Ok(Matched { clean, report })
+}
