@@ -5,7 +5,6 @@
 mod cache;
 mod cmd;
 mod heap;
-mod npz_out;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

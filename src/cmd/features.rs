@@ -3,7 +3,7 @@
 //! (`features`, n × 128) for a shape precomputed by `duofm spectrum`. Without `--model`, a
 //! network freshly initialised from `--seed` (PyTorch's default initialisation) is used.
 
-use crate::npz_out::dense;
+use duofm::npz_out::dense;
 use duofm_kernel::descriptors::{wks, WksParams};
 use duofm_kernel::io::npy::NpyData;
 use duofm_kernel::io::npz::NpzWriter;
