@@ -195,11 +195,7 @@ fn edge_analysis(mesh: &duofm_kernel::mesh::TriMesh) -> duofm_kernel::Result<Ldl
 }
 
 /// The archive with the mesh and its operators (every array but the spectra).
-fn operator_arrays(
-    l: &Loaded,
-    ops: &ShapeOperators,
-    extra: usize,
-) -> Result<NpzWriter, String> {
+fn operator_arrays(l: &Loaded, ops: &ShapeOperators, extra: usize) -> Result<NpzWriter, String> {
     let n = l.mesh.n_vertices();
     let sparse = |nnz: usize, value: usize| nnz * (value + 8) + (n + 1) * 8;
     let bytes = n * (24 + 8 + 8 + 8 + 72)

@@ -62,22 +62,68 @@ pub fn load(bytes: &[u8]) -> Result<TriMesh> {
     Ok(mesh)
 }
 
-fn prepared(net: &DiffusionNet<f32>, bytes: &[u8]) -> Result<Prepared> {
+/// A step of [`match_pair_with`], reported when it is done.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// The network read from the safetensors bytes.
+    Model,
+    /// Mesh `0` (source) or `1` (target) read, cleaned, and its operators and spectrum
+    /// computed.
+    Spectrum(usize),
+    /// The network run on mesh `0` or `1`.
+    Network(usize),
+    /// The functional map solved and the vertex map extracted.
+    Map,
+}
+
+impl fmt::Display for Stage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let ab = |i: &usize| if *i == 0 { "source" } else { "target" };
+        match self {
+            Stage::Model => write!(f, "model"),
+            Stage::Spectrum(i) => write!(f, "spectrum of the {}", ab(i)),
+            Stage::Network(i) => write!(f, "network on the {}", ab(i)),
+            Stage::Map => write!(f, "map"),
+        }
+    }
+}
+
+fn prepared(
+    net: &DiffusionNet<f32>,
+    bytes: &[u8],
+    i: usize,
+    done: &mut dyn FnMut(Stage),
+) -> Result<Prepared> {
     let mesh = load(bytes)?;
     let data = precompute(&mesh, K, 0)?;
     drop(mesh);
-    prepare(net, data, 1)
+    done(Stage::Spectrum(i));
+    let p = prepare(net, data, 1)?;
+    done(Stage::Network(i));
+    Ok(p)
 }
 
 /// Matches mesh `a` to mesh `b` (file bytes) with the model `model` (safetensors bytes).
 pub fn match_pair(a: &[u8], b: &[u8], model: &[u8]) -> Result<Outcome> {
+    match_pair_with(a, b, model, &mut |_| {})
+}
+
+/// [`match_pair`], calling `done` after each [`Stage`] (for per-stage memory figures).
+pub fn match_pair_with(
+    a: &[u8],
+    b: &[u8],
+    model: &[u8],
+    done: &mut dyn FnMut(Stage),
+) -> Result<Outcome> {
     let (net, _) = DiffusionNet::<f32>::from_safetensors(model, 0.5)?;
+    done(Stage::Model);
     let d = net.config.c_out;
-    let pa = prepared(&net, a)?;
-    let pb = prepared(&net, b)?;
+    let pa = prepared(&net, a, 0, done)?;
+    let pb = prepared(&net, b, 1, done)?;
     // The network's 2 MB of weights are not needed for the map.
     drop(net);
     let (map, _) = vertex_map_and_fmap(&pa, &pb, d, false)?;
+    done(Stage::Map);
     let bytes: Vec<u8> = map.iter().flat_map(|&t| (t as u32).to_le_bytes()).collect();
     Ok(Outcome {
         vertices: (pa.data.n(), pb.data.n()),
