@@ -15,13 +15,15 @@ use std::time::Instant;
 
 /// Computes a loaded mesh's operators (and `k`/`kq` eigenpairs) as the bytes of the `.npz`
 /// that `duofm spectrum` writes, with a one-line summary of sizes and stage timings
-/// (`t0`: when the work began, reading included); `name` is used in messages.
+/// (`t0`: when the work began, reading included); `name` is used in messages, and with
+/// `progress` a line on stderr announces each spectrum of a large mesh.
 pub fn precompute_npz(
     l: &Loaded,
     name: &str,
     k: usize,
     kq: usize,
     t0: Instant,
+    progress: bool,
 ) -> Result<(Vec<u8>, String), String> {
     let at = |e: duofm_kernel::Error| format!("{name}: {e}");
     let named = |e: String| format!("{name}: {e}");
@@ -34,8 +36,9 @@ pub fn precompute_npz(
     // makes its own otherwise). It depends on the pattern alone, so the second thread
     // makes it first, from the mesh's edges, while this one computes L and the mass.
     let n = l.mesh.n_vertices();
-    // Meshes of this size take about a second or more per spectrum: say what is happening.
-    let slow = n > 4_000;
+    // Meshes of this size take about a second or more per spectrum: say what is happening
+    // (when the caller shows progress).
+    let slow = progress && n > 4_000;
     // The Laplacian's refinement step comes after the connection Laplacian is done, so it
     // may use both threads.
     let pk = (k > 0).then(|| SpectrumParams {

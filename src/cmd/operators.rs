@@ -29,5 +29,5 @@ pub fn precompute_npz(
 ) -> Result<(Vec<u8>, String), String> {
     let t0 = Instant::now();
     let l = load(path, normalize)?;
-    duofm::archive::precompute_npz(&l, &path.display().to_string(), k, kq, t0)
+    duofm::archive::precompute_npz(&l, &path.display().to_string(), k, kq, t0, true)
 }
