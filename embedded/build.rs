@@ -10,7 +10,6 @@
 extern crate alloc;
 
 #[path = "src/pair.rs"]
-#[allow(dead_code)]
 mod pair;
 
 use std::path::PathBuf;

@@ -12,6 +12,7 @@
 //! (the pair of [`pair`], made by `build.rs`) and [`MODEL`] (`models/duofm-faust.safetensors`)
 //! are embedded in the image.
 #![no_std]
+#![warn(missing_docs)]
 
 extern crate alloc;
 
@@ -22,7 +23,7 @@ use alloc::vec::Vec;
 use core::fmt::{self, Write};
 use duofm_kernel::io::crc32::crc32;
 use duofm_kernel::io::{read_mesh, MeshFormat, ReadLimits};
-use duofm_kernel::matching::{prepare, vertex_map_and_fmap, Prepared};
+use duofm_kernel::matching::{match_params, prepare, vertex_map_and_fmap, Prepared};
 use duofm_kernel::mesh::{clean, normalize_unit_area, TriMesh};
 use duofm_kernel::nn::DiffusionNet;
 use duofm_kernel::precompute::precompute;
@@ -46,11 +47,19 @@ pub struct Outcome {
     pub vertices: (usize, usize),
     /// `T₁₂`: one target vertex per source vertex (cleaned vertex order).
     pub map: Vec<usize>,
-    /// CRC-32 of the map as little-endian `u32`s.
-    pub crc32: u32,
-    /// Source vertices sent to the target vertex of the same index (the pair's ground
-    /// truth is the identity).
-    pub identity: usize,
+    /// Side of the functional map `C` (`k × k`).
+    pub fmap_k: usize,
+    /// CRC-32 of `C`'s entries as little-endian `f64`s: equal only when every bit of the
+    /// spectra, the features and the map layer is.
+    pub fmap_crc32: u32,
+    /// `‖CCᵀ − I‖²`.
+    pub loss_c: f64,
+}
+
+/// CRC-32 of a vertex map as little-endian `u32`s.
+pub fn map_crc32(map: &[usize]) -> u32 {
+    let bytes: Vec<u8> = map.iter().flat_map(|&t| (t as u32).to_le_bytes()).collect();
+    crc32(&bytes)
 }
 
 /// Reads a mesh from bytes (format sniffed), cleans it and scales it to unit area, as the
@@ -122,26 +131,48 @@ pub fn match_pair_with(
     let pb = prepared(&net, b, 1, done)?;
     // The network's 2 MB of weights are not needed for the map.
     drop(net);
-    let (map, _) = vertex_map_and_fmap(&pa, &pb, d, false)?;
+    let (map, fmap) = vertex_map_and_fmap(&pa, &pb, d, false)?;
     done(Stage::Map);
-    let bytes: Vec<u8> = map.iter().flat_map(|&t| (t as u32).to_le_bytes()).collect();
+    let c: Vec<u8> = fmap.c.iter().flat_map(|v| v.to_le_bytes()).collect();
     Ok(Outcome {
         vertices: (pa.data.n(), pb.data.n()),
-        crc32: crc32(&bytes),
-        identity: map.iter().enumerate().filter(|&(i, &t)| i == t).count(),
         map,
+        fmap_k: match_params().k,
+        fmap_crc32: crc32(&c),
+        loss_c: fmap.loss_c,
     })
 }
 
 /// Writes the outcome as the lines that firmware and host print and `scripts/ci/embedded.sh`
-/// compares: the vertex counts, the map's length and CRC-32, its first entries.
+/// compares: the vertex counts, the functional map's CRC-32 and `‖CCᵀ − I‖²`, then
+/// [`report_map`]'s lines.
 pub fn report(o: &Outcome, w: &mut impl Write) -> fmt::Result {
     writeln!(w, "vertices: {} -> {}", o.vertices.0, o.vertices.1)?;
-    writeln!(w, "map: {} entries, crc32 {:08x}", o.map.len(), o.crc32)?;
+    writeln!(
+        w,
+        "fmap: C {k}x{k}, crc32 {:08x}, |CC^T - I|^2 {}",
+        o.fmap_crc32,
+        o.loss_c,
+        k = o.fmap_k
+    )?;
+    report_map(&o.map, w)
+}
+
+/// Writes a vertex map's length and CRC-32 ([`map_crc32`]), its first 8 entries, and how
+/// many source vertices it sends to the target vertex of the same index (the example
+/// pair's ground truth is the identity).
+pub fn report_map(map: &[usize], w: &mut impl Write) -> fmt::Result {
+    writeln!(
+        w,
+        "map: {} entries, crc32 {:08x}",
+        map.len(),
+        map_crc32(map)
+    )?;
     write!(w, "map head:")?;
-    for t in o.map.iter().take(8) {
+    for t in map.iter().take(8) {
         write!(w, " {t}")?;
     }
     writeln!(w)?;
-    writeln!(w, "identity: {} of {}", o.identity, o.map.len())
+    let identity = map.iter().enumerate().filter(|&(i, &t)| i == t).count();
+    writeln!(w, "identity: {identity} of {}", map.len())
 }
