@@ -241,7 +241,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
             let mut bt = BlockTape::default();
             bt.prepare(n, s.k, c, &hidden);
             let mut sc = Scratch::default();
-            sc.prepare(n, s.k, c, c, 1);
+            sc.prepare(n, s.k, c, c, 1, true);
             let mut out = vec![0.0; n * c];
             let (p, x) = th.split_at(total);
             bt.x[..n * c].copy_from_slice(x);
@@ -266,7 +266,7 @@ fn layers_blocks_network_and_loss_match_finite_differences() {
         let mut grads = vec![0.0; total];
         let mut dx = vec![0.0; n * c];
         let mut sc2 = Scratch::default();
-        sc2.prepare(n, s.k, c, c, 1);
+        sc2.prepare(n, s.k, c, c, 1, true);
         block::backward(
             &s,
             &net.params,

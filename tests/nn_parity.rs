@@ -73,6 +73,18 @@ fn diffusionnet_forward_and_backward_match_torch() {
         net.forward(&inp, &x, Mode::Infer, &mut tape_i, &mut out_i)
             .unwrap();
         assert_eq!(out_i, out);
+        // The tapes hold exactly what they say up front (no gradient buffers in inference).
+        assert_eq!(
+            tape_i.elements(),
+            Tape::<f32>::elements_needed_infer(&net.config, s.n(), inp.k)
+        );
+        let mut tape_e = Tape::new();
+        net.forward(&inp, &x, Mode::Eval, &mut tape_e, &mut out_i)
+            .unwrap();
+        assert_eq!(
+            tape_e.elements(),
+            Tape::<f32>::elements_needed(&net.config, s.n(), inp.k)
+        );
         net.forward(&inp, &x, Mode::Train { seed: 3 }, &mut tape_i, &mut out_i)
             .unwrap();
         assert_ne!(out_i, out);
@@ -90,7 +102,7 @@ fn diffusionnet_forward_and_backward_match_torch() {
         Tape::<f32>::elements_needed_infer(&net.config, n, k),
     );
     println!("tape elements for 5 000 vertices: {full} (evaluation), {infer} (inference)");
-    assert!(infer * 2 < full);
+    assert!(infer * 3 < full);
     // Backward of Σ features_a ⊙ probe_a.
     let s = shape("shape_a.npz");
     let inp = input_of(&s);

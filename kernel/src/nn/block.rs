@@ -117,23 +117,66 @@ impl<T: NnFloat> BlockTape<T> {
 
 impl<T: NnFloat> Scratch<T> {
     /// Makes room for `n` vertices (grows only), with GEMM workspace for `threads` threads
-    /// (more than one only matters with the `parallel` feature).
-    pub fn prepare(&mut self, n: usize, k: usize, c: usize, hmax: usize, threads: usize) {
+    /// (more than one only matters with the `parallel` feature). The buffers only the
+    /// backward pass reads are made only with `backward` (an inference-mode forward never
+    /// touches them).
+    pub fn prepare(
+        &mut self,
+        n: usize,
+        k: usize,
+        c: usize,
+        hmax: usize,
+        threads: usize,
+        backward: bool,
+    ) {
         grow(&mut self.nc, n * c);
         grow(&mut self.ks, k * c);
-        grow(&mut self.ko, k * hmax.max(c));
-        grow(&mut self.kd, k * c);
-        grow(&mut self.kz, 3 * k * c);
-        grow(&mut self.dg, n * c);
         grow(&mut self.dy, 4 * n * c);
-        grow(&mut self.dxz, 3 * n * c);
-        for d in &mut self.dh {
-            grow(d, n * hmax.max(c));
+        if backward {
+            grow(&mut self.ko, k * hmax.max(c));
+            grow(&mut self.kd, k * c);
+            grow(&mut self.kz, 3 * k * c);
+            grow(&mut self.dg, n * c);
+            grow(&mut self.dxz, 3 * n * c);
+            for d in &mut self.dh {
+                grow(d, n * hmax.max(c));
+            }
         }
         let w = crate::dense::gemm_req() * threads.max(1);
         if self.work.len() != w {
             self.work.resize(w, T::ZERO);
         }
+    }
+
+    /// Elements held (all buffers).
+    pub fn elements(&self) -> usize {
+        [
+            &self.nc,
+            &self.ks,
+            &self.ko,
+            &self.kd,
+            &self.kz,
+            &self.dg,
+            &self.dy,
+            &self.dxz,
+            &self.dh[0],
+            &self.dh[1],
+            &self.work,
+        ]
+        .iter()
+        .map(|v| v.len())
+        .sum()
+    }
+}
+
+impl<T: NnFloat> BlockTape<T> {
+    /// Elements held (all buffers).
+    pub fn elements(&self) -> usize {
+        [&self.x, &self.xd, &self.g, &self.xs, &self.gxy, &self.b]
+            .iter()
+            .map(|v| v.len())
+            .sum::<usize>()
+            + self.dropped.iter().map(|v| v.len()).sum::<usize>()
     }
 }
 

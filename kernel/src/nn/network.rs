@@ -247,26 +247,40 @@ impl<T: NnFloat> Tape<T> {
     }
 
     /// Elements of memory a tape needs for `n` vertices and `k` eigenpairs (training and
-    /// evaluation modes).
+    /// evaluation modes), GEMM workspace for one thread included.
     pub fn elements_needed(cfg: &NetConfig, n: usize, k: usize) -> usize {
-        Self::elements_for_blocks(cfg, n, k, cfg.n_blocks)
+        Self::elements_for(cfg, n, k, cfg.n_blocks, true)
     }
 
-    /// Elements of memory a tape needs in [`Mode::Infer`] (one block's activations).
+    /// Elements of memory a tape needs in [`Mode::Infer`] (one block's activations and no
+    /// gradient buffers), GEMM workspace for one thread included.
     pub fn elements_needed_infer(cfg: &NetConfig, n: usize, k: usize) -> usize {
-        Self::elements_for_blocks(cfg, n, k, cfg.n_blocks.min(1))
+        Self::elements_for(cfg, n, k, cfg.n_blocks.min(1), false)
     }
 
-    fn elements_for_blocks(cfg: &NetConfig, n: usize, k: usize, blocks: usize) -> usize {
+    fn elements_for(cfg: &NetConfig, n: usize, k: usize, blocks: usize, backward: bool) -> usize {
         let c = cfg.width;
         let h: usize = cfg.mlp_hidden.iter().sum();
         let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c).max(c);
+        // x, xd, g; xs; gxy; b; the MLP's hidden outputs.
         let per_block = 3 * n * c + k * c + 2 * n * c + 2 * n * c + n * h;
+        // Scratch: nc, ks, dy (forward); ko, kd, kz, dg, dxz, dh (backward); x_final; dx.
+        let forward = n * c + k * c + 4 * n * c;
+        let gradients = k * hmax + k * c + 3 * k * c + n * c + 3 * n * c + 2 * n * hmax + 2 * n * c;
         blocks * per_block
             + n * c
-            + (n * c + 5 * k * c + k * hmax + n * c + 4 * n * c + 3 * n * c + 2 * n * hmax)
+            + forward
+            + if backward { gradients } else { 0 }
             + crate::dense::gemm_req()
-            + 2 * n * c
+    }
+
+    /// Elements this tape holds now (every buffer's length).
+    pub fn elements(&self) -> usize {
+        self.blocks.iter().map(|b| b.elements()).sum::<usize>()
+            + self.x_final.len()
+            + self.scratch.elements()
+            + self.dx[0].len()
+            + self.dx[1].len()
     }
 
     /// The last block's output `X` (`n × C`) of the last forward pass (the input of the
@@ -279,6 +293,9 @@ impl<T: NnFloat> Tape<T> {
     /// forward pass).
     pub fn hidden_grad_mut(&mut self) -> &mut [T] {
         let len = self.n * self.width();
+        if self.dx[0].len() < len {
+            self.dx[0].resize(len, T::ZERO);
+        }
         &mut self.dx[0][..len]
     }
 
@@ -286,8 +303,9 @@ impl<T: NnFloat> Tape<T> {
         self.width
     }
 
-    /// Makes room for `n` vertices and the activations of `blocks` blocks (grows only).
-    fn prepare(&mut self, cfg: &NetConfig, n: usize, k: usize, blocks: usize) {
+    /// Makes room for `n` vertices and the activations of `blocks` blocks (grows only), and
+    /// for the gradients when a backward pass may follow.
+    fn prepare(&mut self, cfg: &NetConfig, n: usize, k: usize, blocks: usize, backward: bool) {
         let c = cfg.width;
         if self.blocks.len() < blocks {
             self.blocks.resize(blocks, BlockTape::default());
@@ -296,11 +314,15 @@ impl<T: NnFloat> Tape<T> {
             b.prepare(n, k, c, &cfg.mlp_hidden);
         }
         let hmax = cfg.mlp_hidden.iter().copied().max().unwrap_or(c);
-        self.scratch.prepare(n, k, c, hmax, self.threads);
-        let [d0, d1] = &mut self.dx;
-        for v in [&mut self.x_final, d0, d1] {
-            if v.len() < n * c {
-                v.resize(n * c, T::ZERO);
+        self.scratch.prepare(n, k, c, hmax, self.threads, backward);
+        if self.x_final.len() < n * c {
+            self.x_final.resize(n * c, T::ZERO);
+        }
+        if backward {
+            for v in &mut self.dx {
+                if v.len() < n * c {
+                    v.resize(n * c, T::ZERO);
+                }
             }
         }
         self.n = n;
@@ -459,7 +481,7 @@ impl<T: NnFloat> DiffusionNet<T> {
         } else {
             cfg.n_blocks
         };
-        tape.prepare(cfg, n, s.k, blocks);
+        tape.prepare(cfg, n, s.k, blocks, !infer);
         tape.mode = Some(mode);
         let p = &self.params;
         let lay = &self.layout;
