@@ -80,28 +80,30 @@ pub struct Side {
 
 impl Side {
     /// Simplifies `loaded` when it is larger than `working` (`crate::multires`; 0: never),
-    /// then [`Side::prepare`]s it.
+    /// then [`Side::prepare`]s it (`threads` for the network's products).
     pub fn new(
         loaded: Loaded,
         working: usize,
         net: &DiffusionNet<f32>,
         name: &str,
+        threads: usize,
     ) -> Result<Side, String> {
         let simplified = working_mesh(&loaded.mesh, working).map_err(|e| format!("{name}: {e}"))?;
-        Side::prepare(loaded, simplified, net, name)
+        Side::prepare(loaded, simplified, net, name, threads)
     }
 
-    /// The operators and spectrum of the working mesh ([`K_EIG`] eigenpairs) and its
-    /// features from `net`.
+    /// The operators and spectrum of the working mesh ([`K_EIG`] eigenpairs, one thread)
+    /// and its features from `net` (`threads` for the network's products).
     pub fn prepare(
         loaded: Loaded,
         simplified: Option<Simplified>,
         net: &DiffusionNet<f32>,
         name: &str,
+        threads: usize,
     ) -> Result<Side, String> {
         let mesh = simplified.as_ref().map_or(&loaded.mesh, |s| &s.mesh);
         let d = precompute(mesh, K_EIG, 0).map_err(|e| format!("{name}: {e}"))?;
-        let prepared = prepare(net, d, name)?;
+        let prepared = prepare(net, d, name, threads)?;
         Ok(Side {
             loaded,
             simplified,
@@ -115,6 +117,43 @@ impl Side {
             .as_ref()
             .map_or(&self.loaded.mesh, |s| &s.mesh)
     }
+}
+
+/// A side and the seconds it took.
+pub type Timed = (Side, f64);
+
+/// Both sides of a pair at once, one thread each (the spectrum is one thread's work, so
+/// two sides side by side use both cores where one after the other would leave one idle):
+/// `load_a` / `load_b` read and clean each mesh, then each is [`Side::new`]. Returns each
+/// side with the seconds it took (they overlap).
+pub fn prepare_pair<A, B>(
+    load_a: A,
+    load_b: B,
+    working: usize,
+    net: &DiffusionNet<f32>,
+    names: (&str, &str),
+) -> Result<(Timed, Timed), String>
+where
+    A: FnOnce() -> Result<Loaded, String> + Send,
+    B: FnOnce() -> Result<Loaded, String> + Send,
+{
+    let one = |loaded: Result<Loaded, String>, name: &str, t: std::time::Instant| {
+        let s = Side::new(loaded?, working, net, name, 1)?;
+        Ok::<_, String>((s, t.elapsed().as_secs_f64()))
+    };
+    let (ra, rb) = std::thread::scope(|sc| {
+        let hb = sc.spawn(|| {
+            let t = std::time::Instant::now();
+            one(load_b(), names.1, t)
+        });
+        let t = std::time::Instant::now();
+        let ra = one(load_a(), names.0, t);
+        let rb = hb
+            .join()
+            .unwrap_or_else(|_| Err(format!("{}: worker thread panicked", names.1)));
+        (ra, rb)
+    });
+    Ok((ra?, rb?))
 }
 
 /// A solved direction `a → b`.

@@ -26,9 +26,14 @@ pub fn load_model(path: Option<&Path>) -> Result<DiffusionNet<f32>, String> {
         .map_err(|e| format!("{name}: {e}"))
 }
 
-/// Runs the network on a precomputed shape (`duofm_kernel::matching::prepare` on both
-/// threads: the shapes are prepared one after the other).
-pub fn prepare(net: &DiffusionNet<f32>, data: ShapeData, what: &str) -> Result<Prepared, String> {
+/// Runs the network on a precomputed shape (`duofm_kernel::matching::prepare`; `threads`
+/// for its dense products).
+pub fn prepare(
+    net: &DiffusionNet<f32>,
+    data: ShapeData,
+    what: &str,
+    threads: usize,
+) -> Result<Prepared, String> {
     let n = data.n();
     let k = match_params().k;
     if data.evals.len() < k {
@@ -44,7 +49,7 @@ pub fn prepare(net: &DiffusionNet<f32>, data: ShapeData, what: &str) -> Result<P
             net.config.c_in
         ));
     }
-    duofm_kernel::matching::prepare(net, data, 2).map_err(|e| format!("{what}: {e}"))
+    duofm_kernel::matching::prepare(net, data, threads).map_err(|e| format!("{what}: {e}"))
 }
 
 /// The vertex map `T₁₂` (one cleaned target vertex per cleaned source vertex).

@@ -5,7 +5,7 @@ use crate::buffers::{copy_out, copy_str, free_handle, handle, put_handle, put_re
 use crate::error::{guard, guard_free, Error, Result, Status};
 use crate::mesh::Mesh;
 use crate::model::Model;
-use duofm::matcher::{match_sides, Side};
+use duofm::matcher::{match_sides, prepare_pair};
 use duofm::multires::WORKING_VERTICES;
 use duofm::report::Report;
 use duofm_kernel::matching::match_params;
@@ -96,11 +96,15 @@ impl Matched {
                 ));
             }
         }
-        let side = |s: &Mesh| {
-            Side::new(s.prepared(true)?, o.working_vertices, &m.net, &s.name)
-                .map_err(|e| Error::new(Status::Compute, e))
-        };
-        let (sa, sb) = (side(a)?, side(b)?);
+        let (la, lb) = (a.prepared(true)?, b.prepared(true)?);
+        let ((sa, _), (sb, _)) = prepare_pair(
+            move || Ok(la),
+            move || Ok(lb),
+            o.working_vertices,
+            &m.net,
+            (&a.name, &b.name),
+        )
+        .map_err(|e| Error::new(Status::Compute, e))?;
         let matched = match_sides(&sa, &sb, m.net.config.c_out, o.zoomout != 0)
             .map_err(|e| Error::new(Status::Compute, e))?;
         Ok(Matched {

@@ -101,7 +101,7 @@ fn default_pair_map_is_the_command_lines() {
     let net = load_model(None).unwrap();
     let side = |p: &Path| {
         let l = duofm::load::load(p, true).unwrap();
-        Side::new(l, WORKING_VERTICES, &net, &p.display().to_string()).unwrap()
+        Side::new(l, WORKING_VERTICES, &net, &p.display().to_string(), 2).unwrap()
     };
     let (sa, sb) = (side(&pa), side(&pb));
     let m = match_sides(&sa, &sb, net.config.c_out, false).unwrap();

@@ -12,7 +12,7 @@
 //! `duofm::matcher` (the pair of `duofm match`).
 
 use duofm::load::{from_arrays, Loaded};
-use duofm::matcher::{file_to_clean, match_sides, Side};
+use duofm::matcher::{file_to_clean, match_sides, prepare_pair, Side};
 use duofm::multires::WORKING_VERTICES;
 use duofm_kernel::io::{read_mesh as kernel_read_mesh, MeshFormat, ReadLimits};
 use duofm_kernel::nn::DiffusionNet;
@@ -195,7 +195,7 @@ impl Model {
         let out = py
             .detach(|| {
                 let l = mesh_from_bytes(vertices, faces, name, true)?;
-                let side = Side::new(l, 0, &self.net, name)?;
+                let side = Side::new(l, 0, &self.net, name, 2)?;
                 let f = &side.prepared.features;
                 let mut out = Vec::with_capacity(4 * d * side.loaded.read.mesh.n_vertices());
                 for c in file_to_clean(&side.loaded) {
@@ -230,10 +230,13 @@ fn match_pair<'py>(
     let net = &model.net;
     let (map, health, working) = py
         .detach(|| {
-            let la = mesh_from_bytes(a_vertices, a_faces, &names.0, true)?;
-            let lb = mesh_from_bytes(b_vertices, b_faces, &names.1, true)?;
-            let sa = Side::new(la, working_vertices, net, &names.0)?;
-            let sb = Side::new(lb, working_vertices, net, &names.1)?;
+            let ((sa, _), (sb, _)) = prepare_pair(
+                || mesh_from_bytes(a_vertices, a_faces, &names.0, true),
+                || mesh_from_bytes(b_vertices, b_faces, &names.1, true),
+                working_vertices,
+                net,
+                (&names.0, &names.1),
+            )?;
             let m = match_sides(&sa, &sb, net.config.c_out, zoomout)?;
             let map: Vec<u8> = m
                 .file_map(&sa, &sb)

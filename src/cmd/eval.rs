@@ -123,7 +123,7 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
                 .get(nm)
                 .ok_or(format!("{}: no mesh called {nm}", args.shapes.display()))?;
             let (d, _) = precomputed(f, &cache, 128, 0)?;
-            prepared.insert(nm.clone(), prepare(&net, d, &f.display().to_string())?);
+            prepared.insert(nm.clone(), prepare(&net, d, &f.display().to_string(), 2)?);
             eprint!("\rduofm: {} shapes ready", prepared.len());
         }
     }

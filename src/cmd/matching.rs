@@ -9,53 +9,24 @@
 //! the nearest kept vertex). Boundaries, non-manifold edges and duplicate triangles are
 //! fine: matching needs only the Laplacian basis, not the complex one.
 
-use duofm::load::{load, Loaded};
-use duofm::matcher::{coordinate_colors, match_sides, Side};
-use duofm::multires::working_mesh;
+use duofm::load::load;
+use duofm::matcher::{coordinate_colors, match_sides, prepare_pair, Timed};
 use duofm::pipeline::load_model;
 use duofm_kernel::io::write_ply;
-use duofm_kernel::mesh::Simplified;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-/// Reads, cleans, normalises and (when it is large) simplifies one mesh.
-fn load_working(path: &Path, working: usize) -> Result<(Loaded, Option<Simplified>), String> {
-    let loaded = load(path, true)?;
-    let simplified =
-        working_mesh(&loaded.mesh, working).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok((loaded, simplified))
-}
-
-/// A side and the seconds spent on it.
-type Timed = (Side, f64);
-
-/// Both sides and the seconds spent on each: reading and simplifying on two threads, then
-/// the spectra and the network one after the other (each uses both threads).
+/// Both sides, each read, cleaned, simplified when large, precomputed and run through the
+/// network on its own thread (`duofm::matcher::prepare_pair`).
 fn prepared_pair(
     a: &Path,
     b: &Path,
     net: &duofm_kernel::nn::DiffusionNet<f32>,
     working: usize,
 ) -> Result<(Timed, Timed), String> {
-    let t = Instant::now();
-    let (ra, rb) = std::thread::scope(|s| {
-        let hb = s.spawn(|| load_working(b, working));
-        let ra = load_working(a, working);
-        (
-            ra,
-            hb.join()
-                .unwrap_or_else(|_| Err("reader thread panicked".into())),
-        )
-    });
-    let t_read = t.elapsed().as_secs_f64() / 2.0;
-    // The read-and-simplify time is shared by both sides: each is given half of it.
-    let finish = |path: &Path, (loaded, simplified): (Loaded, Option<Simplified>)| {
-        let t = Instant::now();
-        let side = Side::prepare(loaded, simplified, net, &path.display().to_string())?;
-        Ok::<_, String>((side, t_read + t.elapsed().as_secs_f64()))
-    };
-    Ok((finish(a, ra?)?, finish(b, rb?)?))
+    let (na, nb) = (a.display().to_string(), b.display().to_string());
+    prepare_pair(|| load(a, true), || load(b, true), working, net, (&na, &nb))
 }
 
 /// The options of `duofm match` beside its two meshes and its output.

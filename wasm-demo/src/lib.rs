@@ -356,7 +356,7 @@ impl Shape {
     /// Runs the network (`pipeline::prepare`): features for matching.
     pub fn compute_features(&mut self, model: &Model) -> Result<(), JsError> {
         let data = self.take_data()?;
-        self.prepared = Some(pipeline::prepare(&model.net, data, &self.name).map_err(js_err)?);
+        self.prepared = Some(pipeline::prepare(&model.net, data, &self.name, 1).map_err(js_err)?);
         Ok(())
     }
 
@@ -657,7 +657,7 @@ pub fn warm_up(model: &Model) -> Result<(), JsError> {
     let mut mesh = duofm_kernel::mesh::shapes::demo_blob(2);
     normalize_unit_area(&mut mesh).map_err(js_err)?;
     let d = precompute(&mesh, K_EIG, 0).map_err(js_err)?;
-    let p = pipeline::prepare(&model.net, d, "warm-up").map_err(js_err)?;
+    let p = pipeline::prepare(&model.net, d, "warm-up", 1).map_err(js_err)?;
     pipeline::vertex_map(&p, &p, model.net.config.c_out, true).map_err(js_err)?;
     Ok(())
 }
