@@ -9,7 +9,7 @@ use crate::multires::{lift, working_mesh};
 use crate::pipeline::{prepare, vertex_map_and_fmap, Prepared};
 use crate::report::Report;
 use duofm_kernel::mesh::{Simplified, TriMesh};
-use duofm_kernel::nn::DiffusionNet;
+use duofm_kernel::nn::{DiffusionNet, Tape};
 use duofm_kernel::precompute::precompute;
 
 /// Size of the Laplacian basis of a matched shape.
@@ -103,7 +103,7 @@ impl Side {
     ) -> Result<Side, String> {
         let mesh = simplified.as_ref().map_or(&loaded.mesh, |s| &s.mesh);
         let d = precompute(mesh, K_EIG, 0).map_err(|e| format!("{name}: {e}"))?;
-        let prepared = prepare(net, d, name, threads)?;
+        let prepared = prepare(net, d, name, &mut Tape::with_threads(threads))?;
         Ok(Side {
             loaded,
             simplified,
@@ -122,10 +122,11 @@ impl Side {
 /// A side and the seconds it took.
 pub type Timed = (Side, f64);
 
-/// Both sides of a pair at once, one thread each (the spectrum is one thread's work, so
-/// two sides side by side use both cores where one after the other would leave one idle):
-/// `load_a` / `load_b` read and clean each mesh, then each is [`Side::new`]. Returns each
-/// side with the seconds it took (they overlap).
+/// Both sides of a pair: `load_a` / `load_b` read and clean each mesh, which is then
+/// simplified when large and precomputed, both at once on one thread each (the spectrum is
+/// one thread's work, so two side by side use both cores); then the network runs on one
+/// side after the other with both threads and one tape, whose memory the second side
+/// reuses. Returns each side with the seconds it took (the first stage overlaps).
 pub fn prepare_pair<A, B>(
     load_a: A,
     load_b: B,
@@ -137,23 +138,40 @@ where
     A: FnOnce() -> Result<Loaded, String> + Send,
     B: FnOnce() -> Result<Loaded, String> + Send,
 {
-    let one = |loaded: Result<Loaded, String>, name: &str, t: std::time::Instant| {
-        let s = Side::new(loaded?, working, net, name, 1)?;
-        Ok::<_, String>((s, t.elapsed().as_secs_f64()))
+    let stage = |load: Result<Loaded, String>, name: &str, t: std::time::Instant| {
+        let loaded = load?;
+        let simplified = working_mesh(&loaded.mesh, working).map_err(|e| format!("{name}: {e}"))?;
+        let mesh = simplified.as_ref().map_or(&loaded.mesh, |s| &s.mesh);
+        let d = precompute(mesh, K_EIG, 0).map_err(|e| format!("{name}: {e}"))?;
+        Ok::<_, String>((loaded, simplified, d, t.elapsed().as_secs_f64()))
     };
     let (ra, rb) = std::thread::scope(|sc| {
         let hb = sc.spawn(|| {
             let t = std::time::Instant::now();
-            one(load_b(), names.1, t)
+            stage(load_b(), names.1, t)
         });
         let t = std::time::Instant::now();
-        let ra = one(load_a(), names.0, t);
+        let ra = stage(load_a(), names.0, t);
         let rb = hb
             .join()
             .unwrap_or_else(|_| Err(format!("{}: worker thread panicked", names.1)));
         (ra, rb)
     });
-    Ok((ra?, rb?))
+    let mut tape = Tape::with_threads(2);
+    let mut side = |(loaded, simplified, d, secs): (Loaded, Option<Simplified>, _, f64),
+                    name: &str| {
+        let t = std::time::Instant::now();
+        let prepared = prepare(net, d, name, &mut tape)?;
+        let side = Side {
+            loaded,
+            simplified,
+            prepared,
+        };
+        Ok::<_, String>((side, secs + t.elapsed().as_secs_f64()))
+    };
+    let a = side(ra?, names.0)?;
+    let b = side(rb?, names.1)?;
+    Ok((a, b))
 }
 
 /// A solved direction `a → b`.

@@ -6,7 +6,7 @@ use duofm_kernel::fmap::PairOutput;
 use duofm_kernel::io::shape_npz::ShapeData;
 use duofm_kernel::matching::match_params;
 pub use duofm_kernel::matching::Prepared;
-use duofm_kernel::nn::DiffusionNet;
+use duofm_kernel::nn::{DiffusionNet, Tape};
 use std::path::Path;
 
 /// The model shipped with the project (`models/duofm-faust.safetensors`).
@@ -26,13 +26,13 @@ pub fn load_model(path: Option<&Path>) -> Result<DiffusionNet<f32>, String> {
         .map_err(|e| format!("{name}: {e}"))
 }
 
-/// Runs the network on a precomputed shape (`duofm_kernel::matching::prepare`; `threads`
-/// for its dense products).
+/// Runs the network on a precomputed shape (`duofm_kernel::matching::prepare_with`, on the
+/// caller's tape: its threads, and its buffers reused from one shape to the next).
 pub fn prepare(
     net: &DiffusionNet<f32>,
     data: ShapeData,
     what: &str,
-    threads: usize,
+    tape: &mut Tape<f32>,
 ) -> Result<Prepared, String> {
     let n = data.n();
     let k = match_params().k;
@@ -49,7 +49,7 @@ pub fn prepare(
             net.config.c_in
         ));
     }
-    duofm_kernel::matching::prepare(net, data, threads).map_err(|e| format!("{what}: {e}"))
+    duofm_kernel::matching::prepare_with(net, data, tape).map_err(|e| format!("{what}: {e}"))
 }
 
 /// The vertex map `T₁₂` (one cleaned target vertex per cleaned source vertex).

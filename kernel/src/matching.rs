@@ -46,6 +46,16 @@ pub struct Prepared {
 /// Fails with [`Error::InvalidParameter`] when the shape has fewer eigenpairs than the
 /// functional map's size or WKS has another width than the network's input.
 pub fn prepare(net: &DiffusionNet<f32>, data: ShapeData, threads: usize) -> Result<Prepared> {
+    prepare_with(net, data, &mut Tape::with_threads(threads))
+}
+
+/// [`prepare`] with a caller's tape (its threads; its buffers grow to the largest shape and
+/// are reused, so shapes prepared one after the other fault in no new memory).
+pub fn prepare_with(
+    net: &DiffusionNet<f32>,
+    data: ShapeData,
+    tape: &mut Tape<f32>,
+) -> Result<Prepared> {
     let n = data.n();
     if data.evals.len() < match_params().k {
         return Err(Error::InvalidParameter {
@@ -69,13 +79,7 @@ pub fn prepare(net: &DiffusionNet<f32>, data: ShapeData, threads: usize) -> Resu
         });
     }
     let mut out = vec![0.0f32; n * net.config.c_out];
-    net.forward(
-        &input,
-        &w,
-        Mode::Infer,
-        &mut Tape::with_threads(threads),
-        &mut out,
-    )?;
+    net.forward(&input, &w, Mode::Infer, tape, &mut out)?;
     let pair = PairShape::new(
         &data.evecs,
         &data.evals,

@@ -2,9 +2,10 @@
 """duofm's Python package against SciPy's `eigsh` and DiffusionNet's `compute_operators`,
 side by side in one Python process, on FAUST_r test shapes (5 000 vertices).
 
-For each shape, the best of REPEAT runs of:
+For each shape, the best of REPEAT (5) runs of:
   duofm.spectrum(V, F, k=128, kq=20)    the whole precomputation (operators, 128 real and
                                          20 complex eigenpairs), as `duofm spectrum`
+  duofm.spectrum(V, F, k=128, kq=0)     the operators and the same 128 real pairs as eigsh
   duofm.compute_operators(V, F, 128)     the DiffusionNet drop-in
   scipy eigsh                            the 128 smallest of (L + 1e-8 I, M), sigma = 1e-8
                                          (DiffusionNet's call), on duofm's L and mass
@@ -29,7 +30,7 @@ import torch
 import duofm
 
 SHAPES = ["tr_reg_080", "tr_reg_085", "tr_reg_090", "tr_reg_095", "tr_reg_099"]
-REPEAT = 3
+REPEAT = 5
 
 
 def best(f):
@@ -50,14 +51,16 @@ def main():
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, numpy {np.__version__}, "
           f"scipy {scipy.__version__}, torch {torch.__version__}")
-    print("| shape | duofm.spectrum (s) | duofm.compute_operators (s) | SciPy eigsh (s) "
-          "| DiffusionNet compute_operators (s) | eigsh / spectrum | DiffusionNet / drop-in |")
-    print("|---|---|---|---|---|---|---|")
-    r1, r2 = [], []
+    print("| shape | duofm.spectrum (s) | duofm.spectrum, kq=0 (s) | duofm.compute_operators (s) "
+          "| SciPy eigsh (s) | DiffusionNet compute_operators (s) | eigsh / spectrum "
+          "| eigsh / spectrum kq=0 | DiffusionNet / drop-in |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    r1, r0, r2 = [], [], []
     for name in SHAPES:
         v, f = duofm.read_mesh(os.path.join(data, "FAUST_r", "shapes_test", name + ".off"))
         n = v.shape[0]
         t_spec = best(lambda: duofm.spectrum(v, f, k=128, kq=20))
+        t_spec0 = best(lambda: duofm.spectrum(v, f, k=128, kq=0))
         t_drop = best(lambda: duofm.compute_operators(v, f, 128))
         o = duofm.operators(v, f, normalize=False)
         a = (o["L"] + 1e-8 * scipy.sparse.identity(n)).tocsc()
@@ -66,11 +69,13 @@ def main():
         vt, ft = torch.tensor(v), torch.tensor(f)
         t_dn = best(lambda: dn_compute_operators(vt, ft, 128))
         r1.append(t_eigsh / t_spec)
+        r0.append(t_eigsh / t_spec0)
         r2.append(t_dn / t_drop)
-        print(f"| {name} ({n}) | {t_spec:.3f} | {t_drop:.3f} | {t_eigsh:.3f} | {t_dn:.3f} "
-              f"| {r1[-1]:.2f}× | {r2[-1]:.2f}× |")
-    print(f"\nratios: eigsh / duofm.spectrum {min(r1):.2f}–{max(r1):.2f}×, "
-          f"DiffusionNet / duofm.compute_operators {min(r2):.2f}–{max(r2):.2f}×")
+        print(f"| {name} ({n}) | {t_spec:.3f} | {t_spec0:.3f} | {t_drop:.3f} | {t_eigsh:.3f} "
+              f"| {t_dn:.3f} | {r1[-1]:.2f}× | {r0[-1]:.2f}× | {r2[-1]:.2f}× |")
+    print(f"\nratios: eigsh / duofm.spectrum {min(r1):.2f}–{max(r1):.2f}× (kq=0: "
+          f"{min(r0):.2f}–{max(r0):.2f}×), DiffusionNet / duofm.compute_operators "
+          f"{min(r2):.2f}–{max(r2):.2f}×")
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ use duofm::report::Report;
 use duofm_kernel::correspondence::{
     geodesic_errors, geodesic_matrix, mirror_fraction, parse_vts, DistanceMatrix, EdgeGraph,
 };
+use duofm_kernel::nn::Tape;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -114,6 +115,8 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
     let cache = crate::cache::resolve(args.cache.as_deref())?;
     crate::cache::announce(&cache);
     let mut prepared: HashMap<String, Prepared> = HashMap::new();
+    // One tape for every shape: its buffers are reused from one to the next.
+    let mut tape = Tape::with_threads(2);
     for (a, b) in &pairs {
         for nm in [a, b] {
             if prepared.contains_key(nm) {
@@ -123,7 +126,10 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
                 .get(nm)
                 .ok_or(format!("{}: no mesh called {nm}", args.shapes.display()))?;
             let (d, _) = precomputed(f, &cache, 128, 0)?;
-            prepared.insert(nm.clone(), prepare(&net, d, &f.display().to_string(), 2)?);
+            prepared.insert(
+                nm.clone(),
+                prepare(&net, d, &f.display().to_string(), &mut tape)?,
+            );
             eprint!("\rduofm: {} shapes ready", prepared.len());
         }
     }

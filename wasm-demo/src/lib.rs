@@ -44,7 +44,7 @@ use duofm_kernel::fmap::FmapParams;
 use duofm_kernel::geometry::ShapeOperators;
 use duofm_kernel::io::{read_mesh, write_ply, MeshFormat, ReadLimits};
 use duofm_kernel::mesh::normalize_unit_area;
-use duofm_kernel::nn::DiffusionNet;
+use duofm_kernel::nn::{DiffusionNet, Tape};
 use duofm_kernel::precompute::precompute;
 use duofm_kernel::train::{TrainShape, Trainer};
 use duofm_kernel::Error;
@@ -356,7 +356,9 @@ impl Shape {
     /// Runs the network (`pipeline::prepare`): features for matching.
     pub fn compute_features(&mut self, model: &Model) -> Result<(), JsError> {
         let data = self.take_data()?;
-        self.prepared = Some(pipeline::prepare(&model.net, data, &self.name, 1).map_err(js_err)?);
+        self.prepared = Some(
+            pipeline::prepare(&model.net, data, &self.name, &mut Tape::new()).map_err(js_err)?,
+        );
         Ok(())
     }
 
@@ -657,7 +659,7 @@ pub fn warm_up(model: &Model) -> Result<(), JsError> {
     let mut mesh = duofm_kernel::mesh::shapes::demo_blob(2);
     normalize_unit_area(&mut mesh).map_err(js_err)?;
     let d = precompute(&mesh, K_EIG, 0).map_err(js_err)?;
-    let p = pipeline::prepare(&model.net, d, "warm-up", 1).map_err(js_err)?;
+    let p = pipeline::prepare(&model.net, d, "warm-up", &mut Tape::new()).map_err(js_err)?;
     pipeline::vertex_map(&p, &p, model.net.config.c_out, true).map_err(js_err)?;
     Ok(())
 }

@@ -18,8 +18,12 @@
 //!
 //! Candidates are collected while the point blocks stream past, against the running minimum
 //! (which only decreases, so no final candidate is missed); each query keeps at most
-//! [`MAX_CANDIDATES`] of them, and one that would need more (many points at the same
-//! distance) is answered by a full `f64` scan instead.
+//! [`MAX_CANDIDATES`] of them. A query that needs more (many points about as close as the
+//! nearest, where the running minimum started loose) is searched again in a second pass of
+//! products against its final bound: it collects every `j` with `v_j` at most the final
+//! `min_i (v_i + δ_i)` plus `δ_j`. The bound holds for the second pass's own rounding too, so
+//! this list holds every point that may be the nearest, up to [`RESCAN_CANDIDATES`] of them;
+//! beyond that a full `f64` scan answers the query.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -32,8 +36,14 @@ use crate::error::{Error, Result};
 const QUERY_BLOCK: usize = 256;
 /// Points per block (columns of one product): a `256 × 2048` block of `f32` is 2 MiB.
 const POINT_BLOCK: usize = 2048;
-/// Candidates kept per query before it falls back to a full `f64` scan.
+/// Candidates kept per query in the first pass.
 pub const MAX_CANDIDATES: usize = 64;
+/// Candidates kept per query in the second pass, before a full `f64` scan decides.
+pub const RESCAN_CANDIDATES: usize = 1024;
+
+/// Queries answered by the second pass (tests only: they check that it runs).
+#[cfg(test)]
+static SECOND_PASSES: core::sync::atomic::AtomicUsize = core::sync::atomic::AtomicUsize::new(0);
 
 /// One query's candidate list (indices and values `v_j` in the caller's arrays).
 struct Candidates {
@@ -45,7 +55,7 @@ struct Candidates {
 /// (`np × d`) under [`squared_distance`], the lowest index among ties: exactly the answer of
 /// a k-d tree or a brute-force scan, found by blocked `f32` products with an `f64` re-check
 /// of the close calls (module docs). Writes `out` (`nq` entries). Allocates its buffers once,
-/// before the loops: the points in `f32` and their norms (`(d + 1)·np` floats) and 2.5 MiB of
+/// before the loops: the points in `f32` and their norms (`(d + 1)·np` floats) and 3.6 MiB of
 /// blocks per thread.
 ///
 /// Errors: `d = 0`, no point, lengths that are not multiples of `d` or an `out` of the wrong
@@ -187,6 +197,11 @@ impl Points<'_> {
             })
             .collect();
         let mut work = vec![0.0f32; gemm_req()];
+        // The second pass: the overflowed queries of a block, their rows and candidates.
+        let mut again = [0usize; QUERY_BLOCK];
+        let mut qf2 = vec![0.0f32; QUERY_BLOCK * d];
+        let mut wide_j = vec![0u32; QUERY_BLOCK * RESCAN_CANDIDATES];
+        let mut wide = [(0usize, false); QUERY_BLOCK];
         let mut q0 = 0;
         while q0 < nq {
             let b = QUERY_BLOCK.min(nq - q0);
@@ -268,33 +283,91 @@ impl Points<'_> {
                 }
                 p0 += w;
             }
+            // Second pass for the overflowed queries, against their final bounds.
+            let mut na = 0;
+            for i in 0..b {
+                if lists[i].overflow {
+                    again[na] = i;
+                    qf2[na * d..(na + 1) * d].copy_from_slice(&qf[i * d..(i + 1) * d]);
+                    wide[na] = (0, false);
+                    na += 1;
+                }
+            }
+            #[cfg(test)]
+            SECOND_PASSES.fetch_add(na, core::sync::atomic::Ordering::Relaxed);
+            let mut p0 = 0;
+            while na > 0 && p0 < np {
+                let w = POINT_BLOCK.min(np - p0);
+                gemm(
+                    -2.0,
+                    MatRef::row_major(&qf2[..na * d], na, d)?,
+                    MatRef::row_major(&self.pf[p0 * d..(p0 + w) * d], w, d)?.t(),
+                    0.0,
+                    MatMut::row_major(&mut dots[..na * w], na, w)?,
+                    &mut work,
+                )?;
+                let pn2 = &self.pn2[p0..p0 + w];
+                for r in 0..na {
+                    let i = again[r];
+                    let thr = best[i] + delta[i];
+                    let (len, full) = &mut wide[r];
+                    if *full {
+                        continue;
+                    }
+                    let cj = &mut wide_j[r * RESCAN_CANDIDATES..(r + 1) * RESCAN_CANDIDATES];
+                    for (jj, (&x, &y)) in dots[r * w..(r + 1) * w].iter().zip(pn2).enumerate() {
+                        if x + y <= thr {
+                            if *len == RESCAN_CANDIDATES {
+                                *full = true;
+                                break;
+                            }
+                            cj[*len] = (p0 + jj) as u32;
+                            *len += 1;
+                        }
+                    }
+                }
+                p0 += w;
+            }
+            let mut r = 0;
             for i in 0..b {
                 let q = &queries[(q0 + i) * d..(q0 + i + 1) * d];
                 let list = &lists[i];
                 let thr = best[i] + delta[i];
                 let (mut bd, mut bj) = (f64::INFINITY, usize::MAX);
+                let mut consider = |j: usize| {
+                    let dist = squared_distance(q, &self.exact[j * d..(j + 1) * d]);
+                    if dist < bd || (dist == bd && j < bj) {
+                        bd = dist;
+                        bj = j;
+                    }
+                };
+                let mut scan = false;
                 if !list.overflow {
                     let base = i * MAX_CANDIDATES;
-                    for r in 0..list.len {
-                        if cand_v[base + r] <= thr {
-                            let j = cand_j[base + r] as usize;
-                            let dist = squared_distance(q, &self.exact[j * d..(j + 1) * d]);
-                            if dist < bd || (dist == bd && j < bj) {
-                                bd = dist;
-                                bj = j;
-                            }
+                    for k in 0..list.len {
+                        if cand_v[base + k] <= thr {
+                            consider(cand_j[base + k] as usize);
                         }
                     }
+                } else {
+                    let (len, full) = wide[r];
+                    scan = full;
+                    if !full {
+                        for &j in &wide_j[r * RESCAN_CANDIDATES..r * RESCAN_CANDIDATES + len] {
+                            consider(j as usize);
+                        }
+                    }
+                    r += 1;
                 }
                 // The f64 distance itself can overflow (every far point then ties at ∞)
                 // or, for data near f64's smallest numbers, underflow past what the bound
-                // resolves: there, as when the list overflowed, the full scan decides.
-                out[q0 + i] =
-                    if list.overflow || !bd.is_finite() || (bd < f64::MIN_POSITIVE && self.tiny) {
-                        self.scan(q)
-                    } else {
-                        bj
-                    };
+                // resolves: there, as when the second list overflowed, the full scan
+                // decides.
+                out[q0 + i] = if scan || !bd.is_finite() || (bd < f64::MIN_POSITIVE && self.tiny) {
+                    self.scan(q)
+                } else {
+                    bj
+                };
             }
             q0 += b;
         }
@@ -374,9 +447,11 @@ mod tests {
     fn calls_that_f32_cannot_make() {
         // Far from the origin, points whose distances to the query differ by ~1e-4 while f32
         // resolves e_j = ‖p‖² − 2q·p only to ~0.06: the f64 re-check decides. 40 such points
-        // fit the candidate list; 300 overflow it and take the full scan.
+        // fit the candidate list; 300 overflow it and take the second pass; 1 500 overflow
+        // that too and take the full scan.
         let mut rng = Rng::new(11);
-        for n in [40usize, 300] {
+        let before = SECOND_PASSES.load(core::sync::atomic::Ordering::Relaxed);
+        for n in [40usize, 300, 1500] {
             let mut p = Vec::new();
             for _ in 0..n {
                 p.extend([1000.0 + (rng.uniform() - 0.5) * 0.04, 1.0, 0.0]);
@@ -389,6 +464,40 @@ mod tests {
             nearest_exact(&q, &p, 3, &mut out).unwrap();
             assert_eq!(out, brute(&q, &p, 3), "{n}");
         }
+        // The 300- and 1 500-point clusters went through the second pass (other tests may
+        // add to the count meanwhile, never take from it).
+        let after = SECOND_PASSES.load(core::sync::atomic::Ordering::Relaxed);
+        assert!(after >= before + 4, "{before} -> {after}");
+    }
+
+    #[test]
+    fn clustered_points_need_the_second_pass() {
+        // Tight clusters in 50 dimensions (spectral-embedding-like): many points about as
+        // close as the nearest, so first-pass lists overflow; the answers stay exact.
+        let mut rng = Rng::new(13);
+        let d = 50;
+        let centers: Vec<f64> = (0..20 * d).map(|_| normal(&mut rng)).collect();
+        let mut p = Vec::new();
+        // More points than one block holds, so the second pass streams several.
+        for c in 0..5000 {
+            let k = c % 20;
+            for x in 0..d {
+                p.push(centers[k * d + x] + 1e-4 * normal(&mut rng));
+            }
+        }
+        let q: Vec<f64> = (0..600)
+            .flat_map(|i| {
+                let k = i % 20;
+                let off = 3e-4 * normal(&mut rng);
+                (0..d).map(move |x| (k, x, off))
+            })
+            .map(|(k, x, off)| centers[k * d + x] + off * (1.0 + x as f64 / 50.0))
+            .collect();
+        let before = SECOND_PASSES.load(core::sync::atomic::Ordering::Relaxed);
+        let mut out = vec![0; 600];
+        nearest_exact(&q, &p, d, &mut out).unwrap();
+        assert_eq!(out, brute(&q, &p, d));
+        assert!(SECOND_PASSES.load(core::sync::atomic::Ordering::Relaxed) > before);
     }
 
     #[test]
