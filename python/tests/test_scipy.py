@@ -9,7 +9,7 @@ import scipy.sparse.linalg
 
 import duofm
 
-SHAPES = ["tr_reg_080", "tr_reg_093"]
+SHAPES = [f"tr_reg_{i:03d}" for i in range(80, 100)]  # the 20 FAUST_r test shapes
 EPS = 1e-8  # DiffusionNet's shift: eigenpairs of (L + 1e-8 I, M)
 
 
