@@ -295,6 +295,10 @@ const SPLIT_MIN_K: usize = 16;
 /// Restarts the interior-shift path may take before it gives up (and the caller falls back).
 const SPLIT_MAX_RESTARTS: usize = 30;
 
+/// Ritz steps a polish may take (each costs a few solves; the Rayleigh–Ritz step on all
+/// pairs that it spares costs a factorisation and `k` solves).
+const POLISH_STEPS: usize = 3;
+
 /// Most pairs over the residual bound that the interior-shift path polishes on their own
 /// (more: a Rayleigh–Ritz step on all pairs with the definite factor).
 const POLISH_MAX: usize = 8;
@@ -425,10 +429,10 @@ fn solve_split<T: Scalar<Real = f64>>(
     Ok((values, vecs, r, counted))
 }
 
-/// One Ritz step with `op` on the columns `bad` of `vecs` (column-major, `k` columns, in
-/// place), kept `M`-orthogonal to the others: `Some(Rayleigh quotients of the polished
-/// columns)` when every polished residual meets [`VERIFY_TOL`], else `None` with `vecs`
-/// as it was. Real vectors are polished together; complex ones one at a time (the complex
+/// Up to [`POLISH_STEPS`] Ritz steps with `op` on the columns `bad` of `vecs` (column-major,
+/// `k` columns, in place), kept `M`-orthogonal to the others: `Some(Rayleigh quotients of
+/// the polished columns)` as soon as every polished residual meets [`VERIFY_TOL`], else
+/// `None` with `vecs` as it was. Real vectors are polished together; complex ones one at a time (the complex
 /// Ritz step takes one vector), each against all other columns, the already polished
 /// included.
 #[allow(clippy::too_many_arguments)]
@@ -458,37 +462,39 @@ fn polish<T: Scalar<Real = f64>>(
     } else {
         alloc::vec![bad]
     };
-    for group in groups {
-        let (mut keep, mut rough) = (Vec::with_capacity(n * (k - group.len())), Vec::new());
-        for j in 0..k {
-            let col = &out[j * n..(j + 1) * n];
-            if group.contains(&j) {
-                rough.extend_from_slice(col);
-            } else {
-                keep.extend_from_slice(col);
+    let mut sel = Vec::with_capacity(n * bad.len());
+    for _step in 0..POLISH_STEPS {
+        for group in &groups {
+            let (mut keep, mut rough) = (Vec::with_capacity(n * (k - group.len())), Vec::new());
+            for j in 0..k {
+                let col = &out[j * n..(j + 1) * n];
+                if group.contains(&j) {
+                    rough.extend_from_slice(col);
+                } else {
+                    keep.extend_from_slice(col);
+                }
+            }
+            let Ok((_, polished)) =
+                super::refine::refine(op, a, eps, mass, &rough, group.len(), &keep, 1)
+            else {
+                restore(out);
+                return None;
+            };
+            for (q, &j) in group.iter().enumerate() {
+                out[j * n..(j + 1) * n].copy_from_slice(&polished[q * n..(q + 1) * n]);
             }
         }
-        let Ok((_, polished)) =
-            super::refine::refine(op, a, eps, mass, &rough, group.len(), &keep, 1)
-        else {
-            restore(out);
-            return None;
-        };
-        for (q, &j) in group.iter().enumerate() {
-            out[j * n..(j + 1) * n].copy_from_slice(&polished[q * n..(q + 1) * n]);
+        sel.clear();
+        for &j in bad {
+            sel.extend_from_slice(&out[j * n..(j + 1) * n]);
+        }
+        let (pv, pres) = rayleigh_residuals(a, eps, mass, &sel, lmax, 1);
+        if pres.iter().all(|&x| x <= VERIFY_TOL) {
+            return Some(pv);
         }
     }
-    let mut sel = Vec::with_capacity(n * bad.len());
-    for &j in bad {
-        sel.extend_from_slice(&out[j * n..(j + 1) * n]);
-    }
-    let (pv, pres) = rayleigh_residuals(a, eps, mass, &sel, lmax, 1);
-    if pres.iter().all(|&x| x <= VERIFY_TOL) {
-        Some(pv)
-    } else {
-        restore(out);
-        None
-    }
+    restore(out);
+    None
 }
 
 /// The pairs sorted by ascending eigenvalue (column-major vectors), with `r`.
