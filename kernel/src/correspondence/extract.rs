@@ -21,7 +21,7 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::correspondence::nearest::nearest_exact;
-use crate::dense::{gemm, gemm_req, MatMut, MatRef};
+use crate::dense::{gemm, gemm_req, gemm_req_for, MatMut, MatRef};
 use crate::error::{Error, Result};
 
 /// Copies the first `k` columns of an `n × ld` row-major basis.
@@ -62,8 +62,9 @@ pub fn map_from_fmap(
     let q = leading(phi1, n1, ld1, k)?;
     let p2 = leading(phi2, n2, ld2, k)?;
     let mut emb = vec![0.0; n2 * k];
-    // Two workspaces: the product may use two threads (with the `parallel` feature).
-    let mut work = vec![0.0; 2 * gemm_req()];
+    // Two workspaces, each sized for this product: it may use two threads (with the
+    // `parallel` feature), and a small heap need not find room for the largest product's.
+    let mut work = vec![0.0; 2 * gemm_req_for(n2, k, k)];
     gemm(
         1.0,
         MatRef::row_major(&p2, n2, k)?,

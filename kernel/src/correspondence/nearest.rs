@@ -29,7 +29,7 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::correspondence::kd_tree::squared_distance;
-use crate::dense::{gemm, gemm_req, MatMut, MatRef};
+use crate::dense::{gemm, gemm_req_for, MatMut, MatRef};
 use crate::error::{Error, Result};
 
 /// Queries per block (rows of one product).
@@ -54,9 +54,10 @@ struct Candidates {
 /// For each row of `queries` (`nq × d`, row-major), the index of the nearest row of `points`
 /// (`np × d`) under [`squared_distance`], the lowest index among ties: exactly the answer of
 /// a k-d tree or a brute-force scan, found by blocked `f32` products with an `f64` re-check
-/// of the close calls (module docs). Writes `out` (`nq` entries). Allocates its buffers once,
-/// before the loops: the points in `f32` and their norms (`(d + 1)·np` floats) and 3.6 MiB of
-/// blocks per thread.
+/// of the close calls (module docs). Writes `out` (`nq` entries). Allocates its buffers before
+/// the loops: the points in `f32` and their norms (`(d + 1)·np` floats) and 2.3 MiB of blocks
+/// per thread (for `d = 50`); the second pass's, up to 1.1 MiB per thread, only if and when a query needs it
+/// (they grow, never shrink).
 ///
 /// Errors: `d = 0`, no point, lengths that are not multiples of `d` or an `out` of the wrong
 /// length; [`Error::NonFinite`] naming the first point or query row with a NaN or infinite
@@ -196,11 +197,13 @@ impl Points<'_> {
                 overflow: false,
             })
             .collect();
-        let mut work = vec![0.0f32; gemm_req()];
-        // The second pass: the overflowed queries of a block, their rows and candidates.
+        let mut work = vec![0.0f32; gemm_req_for(QUERY_BLOCK, POINT_BLOCK, d)];
+        // The second pass: the overflowed queries of a block, their rows and candidates
+        // (grown when a block first needs them, to that block's count: most searches never
+        // need them, and a small heap should not hold them for nothing).
         let mut again = [0usize; QUERY_BLOCK];
-        let mut qf2 = vec![0.0f32; QUERY_BLOCK * d];
-        let mut wide_j = vec![0u32; QUERY_BLOCK * RESCAN_CANDIDATES];
+        let mut qf2: Vec<f32> = Vec::new();
+        let mut wide_j: Vec<u32> = Vec::new();
         let mut wide = [(0usize, false); QUERY_BLOCK];
         let mut q0 = 0;
         while q0 < nq {
@@ -288,10 +291,16 @@ impl Points<'_> {
             for i in 0..b {
                 if lists[i].overflow {
                     again[na] = i;
-                    qf2[na * d..(na + 1) * d].copy_from_slice(&qf[i * d..(i + 1) * d]);
                     wide[na] = (0, false);
                     na += 1;
                 }
+            }
+            if qf2.len() < na * d {
+                qf2.resize(na * d, 0.0);
+                wide_j.resize(na * RESCAN_CANDIDATES, 0);
+            }
+            for (r, &i) in again[..na].iter().enumerate() {
+                qf2[r * d..(r + 1) * d].copy_from_slice(&qf[i * d..(i + 1) * d]);
             }
             #[cfg(test)]
             SECOND_PASSES.fetch_add(na, core::sync::atomic::Ordering::Relaxed);

@@ -299,6 +299,9 @@ const SPLIT_MAX_RESTARTS: usize = 30;
 /// pairs that it spares costs a factorisation and `k` solves).
 const POLISH_STEPS: usize = 3;
 
+/// Factor by which a polish step must lower the worst residual for another to follow.
+const POLISH_GAIN: f64 = 4.0;
+
 /// Most pairs over the residual bound that the interior-shift path polishes on their own
 /// (more: a Rayleigh–Ritz step on all pairs with the definite factor).
 const POLISH_MAX: usize = 8;
@@ -430,9 +433,9 @@ fn solve_split<T: Scalar<Real = f64>>(
 }
 
 /// Up to [`POLISH_STEPS`] Ritz steps with `op` on the columns `bad` of `vecs` (column-major,
-/// `k` columns, in place), kept `M`-orthogonal to the others: `Some(Rayleigh quotients of
-/// the polished columns)` as soon as every polished residual meets [`VERIFY_TOL`], else
-/// `None` with `vecs` as it was. Real vectors are polished together; complex ones one at a time (the complex
+/// `k` columns, in place), kept `M`-orthogonal to the others, another only while the worst
+/// residual falls by [`POLISH_GAIN`]: `Some(Rayleigh quotients of the polished columns)` as
+/// soon as every polished residual meets [`VERIFY_TOL`], else `None` with `vecs` as it was. Real vectors are polished together; complex ones one at a time (the complex
 /// Ritz step takes one vector), each against all other columns, the already polished
 /// included.
 #[allow(clippy::too_many_arguments)]
@@ -463,6 +466,7 @@ fn polish<T: Scalar<Real = f64>>(
         alloc::vec![bad]
     };
     let mut sel = Vec::with_capacity(n * bad.len());
+    let mut last = f64::INFINITY;
     for _step in 0..POLISH_STEPS {
         for group in &groups {
             let (mut keep, mut rough) = (Vec::with_capacity(n * (k - group.len())), Vec::new());
@@ -492,6 +496,13 @@ fn polish<T: Scalar<Real = f64>>(
         if pres.iter().all(|&x| x <= VERIFY_TOL) {
             return Some(pv);
         }
+        // Another step only while the steps still gain (a pair next to the shift sits on
+        // the indefinite factor's rounding floor, which no step with it goes below).
+        let worst = pres.iter().fold(0.0f64, |m, &x| if x > m || x.is_nan() { x } else { m });
+        if !(worst * POLISH_GAIN < last) {
+            break;
+        }
+        last = worst;
     }
     restore(out);
     None
