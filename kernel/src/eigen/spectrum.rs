@@ -498,7 +498,9 @@ fn polish<T: Scalar<Real = f64>>(
         }
         // Another step only while the steps still gain (a pair next to the shift sits on
         // the indefinite factor's rounding floor, which no step with it goes below).
-        let worst = pres.iter().fold(0.0f64, |m, &x| if x > m || x.is_nan() { x } else { m });
+        let worst = pres
+            .iter()
+            .fold(0.0f64, |m, &x| if x > m || x.is_nan() { x } else { m });
         if !(worst * POLISH_GAIN < last) {
             break;
         }
