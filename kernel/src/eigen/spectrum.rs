@@ -501,7 +501,9 @@ fn polish<T: Scalar<Real = f64>>(
         let worst = pres
             .iter()
             .fold(0.0f64, |m, &x| if x > m || x.is_nan() { x } else { m });
-        if !(worst * POLISH_GAIN < last) {
+        // (A NaN residual ends it too.)
+        let gained = worst * POLISH_GAIN < last;
+        if !gained {
             break;
         }
         last = worst;
