@@ -7,7 +7,8 @@ The mesh (an OFF given on the command line, e.g. a subdivided FAUST_r shape from
 scripts/bench/subdivide.py) is written by trimesh as binary PLY, binary STL, OBJ and OFF into
 a temporary folder; each reader then reads each file REPEAT times and the best time counts.
 Both return NumPy vertex and face arrays. The STL is a triangle soup (three vertices per
-triangle), as the format stores it.
+triangle), as the format stores it; duofm welds it into shared vertices, trimesh with
+`process=False` keeps the soup.
 
 Usage:  python3 scripts/bench/read_vs_trimesh.py MESH.off
 Needs:  the duofm package (pip install ./python), trimesh, numpy
@@ -38,7 +39,7 @@ def main():
     v, f = duofm.read_mesh(sys.argv[1])
     mesh = trimesh.Trimesh(vertices=v, faces=f, process=False)
     print(f"# {len(v)} vertices, {len(f)} triangles; trimesh {trimesh.__version__}, numpy {np.__version__}")
-    print("| format | file size | duofm.read_mesh | trimesh.load | duofm MB/s | duofm / trimesh |")
+    print("| format | file size | duofm.read_mesh | trimesh.load | duofm MB/s | trimesh / duofm (time) |")
     print("|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as d:
         for ext, kw in (("ply", {"encoding": "binary"}), ("stl", {}), ("obj", {}), ("off", {})):
@@ -49,7 +50,7 @@ def main():
             t_t, m = best(lambda: trimesh.load(path, process=False, force="mesh"))
             assert len(fd) == len(m.faces), (ext, len(fd), len(m.faces))
             print(f"| {ext.upper()} | {size:.0f} MB | {t_d:.3f} s | {t_t:.3f} s | {size / t_d:.0f} "
-                  f"| {t_t / t_d:.1f}× faster |")
+                  f"| {t_t / t_d:.1f}× |")
 
 
 if __name__ == "__main__":
