@@ -223,6 +223,28 @@ pub unsafe extern "C" fn duofm_match_health(result: *const Matched, out: *mut He
     })
 }
 
+/// A text of the result `result`, made by `text`, copied under the string size-query
+/// convention (the body of the string getters below).
+///
+/// # Safety
+/// As [`duofm_match_health_json`].
+unsafe fn result_text(
+    result: *const Matched,
+    buf: *mut c_char,
+    len: usize,
+    needed: *mut usize,
+    what: &str,
+    text: impl FnOnce(&Matched) -> Result<String>,
+) -> c_int {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let r = unsafe { handle(result, "result") }?;
+        let s = text(r)?;
+        // SAFETY: the caller's contract.
+        unsafe { copy_str(&s, buf, len, needed, what) }
+    })
+}
+
 /// The health report as JSON (`MAP.txt.health.json` without its newline), under the
 /// string size-query convention.
 ///
@@ -236,12 +258,12 @@ pub unsafe extern "C" fn duofm_match_health_json(
     len: usize,
     needed: *mut usize,
 ) -> c_int {
-    guard(|| {
-        // SAFETY: the caller's contract.
-        let r = unsafe { handle(result, "result") }?;
-        // SAFETY: the caller's contract.
-        unsafe { copy_str(&r.report.to_json(), buf, len, needed, "health JSON") }
-    })
+    // SAFETY: the caller's contract.
+    unsafe {
+        result_text(result, buf, len, needed, "health JSON", |r| {
+            Ok(r.report.to_json())
+        })
+    }
 }
 
 /// The report's one-line summary (`duofm match`'s `duofm: health: ...` line without
@@ -256,12 +278,12 @@ pub unsafe extern "C" fn duofm_match_summary(
     len: usize,
     needed: *mut usize,
 ) -> c_int {
-    guard(|| {
-        // SAFETY: the caller's contract.
-        let r = unsafe { handle(result, "result") }?;
-        // SAFETY: the caller's contract.
-        unsafe { copy_str(&r.report.summary(), buf, len, needed, "summary") }
-    })
+    // SAFETY: the caller's contract.
+    unsafe {
+        result_text(result, buf, len, needed, "summary", |r| {
+            Ok(r.report.summary())
+        })
+    }
 }
 
 /// Warning `i` (`0 ≤ i < n_warnings`), under the string size-query convention.
@@ -276,16 +298,15 @@ pub unsafe extern "C" fn duofm_match_warning(
     len: usize,
     needed: *mut usize,
 ) -> c_int {
-    guard(|| {
-        // SAFETY: the caller's contract.
-        let r = unsafe { handle(result, "result") }?;
-        let w = r.report.warnings.get(i).ok_or_else(|| {
-            Error::invalid(format!(
-                "warning {i} does not exist (the report has {})",
-                r.report.warnings.len()
-            ))
-        })?;
-        // SAFETY: the caller's contract.
-        unsafe { copy_str(w, buf, len, needed, "warning") }
-    })
+    // SAFETY: the caller's contract.
+    unsafe {
+        result_text(result, buf, len, needed, "warning", |r| {
+            r.report.warnings.get(i).cloned().ok_or_else(|| {
+                Error::invalid(format!(
+                    "warning {i} does not exist (the report has {})",
+                    r.report.warnings.len()
+                ))
+            })
+        })
+    }
 }

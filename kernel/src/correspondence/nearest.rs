@@ -178,6 +178,27 @@ impl Points<'_> {
         bj
     }
 
+    /// `dots = −2 Q Pᵀ` for the query rows `q` (`f32`, `d` wide) against the points
+    /// `p0 .. p0 + w` (the factor is exact), so that `v_j = ‖p_j‖² + dots_j`.
+    fn products(
+        &self,
+        q: &[f32],
+        p0: usize,
+        w: usize,
+        dots: &mut [f32],
+        work: &mut [f32],
+    ) -> Result<()> {
+        let (d, m) = (self.d, q.len() / self.d);
+        gemm(
+            -2.0,
+            MatRef::row_major(q, m, d)?,
+            MatRef::row_major(&self.pf[p0 * d..(p0 + w) * d], w, d)?.t(),
+            0.0,
+            MatMut::row_major(&mut dots[..m * w], m, w)?,
+            work,
+        )
+    }
+
     /// Answers `queries` into `out` (module docs), single-threaded.
     fn search(&self, queries: &[f64], out: &mut [usize]) -> Result<()> {
         let (d, np) = (self.d, self.pn2.len());
@@ -224,15 +245,7 @@ impl Points<'_> {
             let mut p0 = 0;
             while p0 < np {
                 let w = POINT_BLOCK.min(np - p0);
-                // dots = −2 Q Pᵀ (the factor is exact), so v_j = ‖p_j‖² + dots_j.
-                gemm(
-                    -2.0,
-                    MatRef::row_major(&qf[..b * d], b, d)?,
-                    MatRef::row_major(&self.pf[p0 * d..(p0 + w) * d], w, d)?.t(),
-                    0.0,
-                    MatMut::row_major(&mut dots[..b * w], b, w)?,
-                    &mut work,
-                )?;
+                self.products(&qf[..b * d], p0, w, &mut dots, &mut work)?;
                 let pn2 = &self.pn2[p0..p0 + w];
                 for i in 0..b {
                     let row = &dots[i * w..(i + 1) * w];
@@ -307,14 +320,7 @@ impl Points<'_> {
             let mut p0 = 0;
             while na > 0 && p0 < np {
                 let w = POINT_BLOCK.min(np - p0);
-                gemm(
-                    -2.0,
-                    MatRef::row_major(&qf2[..na * d], na, d)?,
-                    MatRef::row_major(&self.pf[p0 * d..(p0 + w) * d], w, d)?.t(),
-                    0.0,
-                    MatMut::row_major(&mut dots[..na * w], na, w)?,
-                    &mut work,
-                )?;
+                self.products(&qf2[..na * d], p0, w, &mut dots, &mut work)?;
                 let pn2 = &self.pn2[p0..p0 + w];
                 for r in 0..na {
                     let i = again[r];
