@@ -12,6 +12,7 @@
 //! The numerics live in the `no_std` kernel, `duofm_kernel`.
 #![warn(missing_docs)]
 
+pub mod adapt;
 pub mod archive;
 pub mod load;
 pub mod matcher;

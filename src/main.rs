@@ -172,6 +172,22 @@ enum Command {
         /// Refine the map with ZoomOut (30 → 100 eigenvectors, step 3).
         #[arg(long)]
         zoomout: bool,
+        /// Hand over the network's map as it is, even when its health report says it looks
+        /// mirrored or torn (by default such a map is repaired through the target's
+        /// symmetry and refined by ZoomOut).
+        #[arg(long)]
+        no_repair: bool,
+        /// Adapt the network to this pair first: this many Adam steps of the unsupervised
+        /// loss (both directions in turn, from the shipped or given weights; about 0.6 s a
+        /// step for a 5 000-vertex pair on two cores).
+        #[arg(long, default_value_t = 0)]
+        adapt: usize,
+        /// Learning rate of the adaptation.
+        #[arg(long, default_value_t = duofm::adapt::ADAPT_LR)]
+        adapt_lr: f64,
+        /// Seed of the adaptation's dropout masks.
+        #[arg(long, default_value_t = duofm::adapt::ADAPT_SEED)]
+        adapt_seed: u64,
         /// Print the result and the map's health report as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -200,6 +216,20 @@ enum Command {
         /// Refine each map with ZoomOut.
         #[arg(long)]
         zoomout: bool,
+        /// Score the network's maps as they are (no orientation repair of broken maps).
+        #[arg(long)]
+        no_repair: bool,
+        /// Adapt the network to each pair first: this many Adam steps of the unsupervised
+        /// loss (both directions in turn, from the shipped or given weights; about 0.6 s a
+        /// step for a 5 000-vertex pair on two cores).
+        #[arg(long, default_value_t = 0)]
+        adapt: usize,
+        /// Learning rate of the adaptation.
+        #[arg(long, default_value_t = duofm::adapt::ADAPT_LR)]
+        adapt_lr: f64,
+        /// Seed of the adaptation's dropout masks.
+        #[arg(long, default_value_t = duofm::adapt::ADAPT_SEED)]
+        adapt_seed: u64,
         /// Cache folder for the precomputations (default: $XDG_CACHE_HOME/duofm, else
         /// ~/.cache/duofm; the shapes folder is never written).
         #[arg(long)]
@@ -230,6 +260,9 @@ enum Command {
         /// Refine the map with ZoomOut.
         #[arg(long)]
         zoomout: bool,
+        /// No orientation repair of a broken map.
+        #[arg(long)]
+        no_repair: bool,
     },
     /// Write the project's generated demo mesh (an asymmetric bumpy ellipsoid).
     DemoMesh {
@@ -240,6 +273,24 @@ enum Command {
         #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=8))]
         level: u32,
     },
+}
+
+/// The refinement of `--zoomout` and `--no-repair`.
+fn refinement(zoomout: bool, no_repair: bool) -> duofm_kernel::matching::Refinement {
+    duofm_kernel::matching::Refinement {
+        zoomout,
+        repair: !no_repair,
+    }
+}
+
+/// The adaptation of `--adapt N` (`None` for 0 steps).
+fn adapt_options(steps: usize, lr: f64, seed: u64) -> Option<duofm::adapt::AdaptOptions> {
+    (steps > 0).then_some(duofm::adapt::AdaptOptions {
+        steps,
+        lr,
+        seed,
+        use_q: true,
+    })
 }
 
 fn main() -> ExitCode {
@@ -267,7 +318,13 @@ fn main() -> ExitCode {
             level,
             model,
             zoomout,
-        } => cmd::demo(&out_dir, level, model.as_deref(), zoomout),
+            no_repair,
+        } => cmd::demo(
+            &out_dir,
+            level,
+            model.as_deref(),
+            refinement(zoomout, no_repair),
+        ),
         Command::Features {
             shape,
             model,
@@ -282,6 +339,10 @@ fn main() -> ExitCode {
             out,
             color_out,
             zoomout,
+            no_repair,
+            adapt,
+            adapt_lr,
+            adapt_seed,
             json,
             working_vertices,
         } => cmd::match_meshes(
@@ -291,7 +352,8 @@ fn main() -> ExitCode {
             &cmd::MatchOptions {
                 model: model.as_deref(),
                 color_out: color_out.as_deref(),
-                refine: zoomout,
+                refine: refinement(zoomout, no_repair),
+                adapt: adapt_options(adapt, adapt_lr, adapt_seed),
                 json,
                 working: working_vertices,
             },
@@ -303,6 +365,10 @@ fn main() -> ExitCode {
             model,
             json,
             zoomout,
+            no_repair,
+            adapt,
+            adapt_lr,
+            adapt_seed,
             cache,
         } => cmd::eval(cmd::EvalArgs {
             shapes,
@@ -310,7 +376,8 @@ fn main() -> ExitCode {
             pairs,
             model,
             json,
-            zoomout,
+            refine: refinement(zoomout, no_repair),
+            adapt: adapt_options(adapt, adapt_lr, adapt_seed),
             cache,
         }),
         Command::Cache { cache, clear } => cmd::cache(cache.as_deref(), clear),

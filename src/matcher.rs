@@ -6,8 +6,9 @@
 
 use crate::load::Loaded;
 use crate::multires::{lift, working_mesh};
-use crate::pipeline::{prepare, vertex_map_and_fmap, Prepared};
+use crate::pipeline::{prepare, Prepared};
 use crate::report::Report;
+use duofm_kernel::matching::{vertex_map_refined, Refinement};
 use duofm_kernel::mesh::{Simplified, TriMesh};
 use duofm_kernel::nn::{DiffusionNet, Tape};
 use duofm_kernel::precompute::precompute;
@@ -193,11 +194,22 @@ impl Matched {
     }
 }
 
-/// The map `a → b` (`d`: the network's output width, `refine`: ZoomOut) between the working
-/// meshes, its health report, and the map lifted back to every cleaned vertex.
+/// The map `a → b` (`d`: the network's output width, `refine`: ZoomOut; broken maps are
+/// repaired, the default [`Refinement`]) between the working meshes, its health report,
+/// and the map lifted back to every cleaned vertex.
 pub fn match_sides(a: &Side, b: &Side, d: usize, refine: bool) -> Result<Matched, String> {
-    let (tc, fmap) = vertex_map_and_fmap(&a.prepared, &b.prepared, d, refine)?;
-    let report = Report::new(&a.prepared.data, &b.prepared.data, &tc, &fmap)?;
+    let r = Refinement {
+        zoomout: refine,
+        ..Refinement::default()
+    };
+    match_sides_with(a, b, d, r)
+}
+
+/// [`match_sides`] with its refinement chosen.
+pub fn match_sides_with(a: &Side, b: &Side, d: usize, r: Refinement) -> Result<Matched, String> {
+    let (tc, fmap, repair) =
+        vertex_map_refined(&a.prepared, &b.prepared, d, r).map_err(|e| e.to_string())?;
+    let report = Report::new(&a.prepared.data, &b.prepared.data, &tc, &fmap)?.with_repair(repair);
     let clean = lift(
         &a.loaded.mesh,
         a.simplified.as_ref(),

@@ -2,24 +2,15 @@
 //! vertex map on the cleaned, unit-area meshes, the pair's unsupervised loss terms, and a
 //! plain warning for each figure outside the bounds a good map keeps.
 //!
-//! The bounds ([`MIRRORED_MAX`], [`COVERAGE_MIN`], [`JUMPS_MAX`]) were set on TOSCA_r pairs
+//! The bounds (`duofm_kernel::correspondence::health::{MIRRORED_MAX, COVERAGE_MIN,
+//! JUMPS_MAX}`) were set on TOSCA_r pairs
 //! scored afterwards against their ground truth; how well they separate good maps from
 //! flipped ones is in BENCHMARKS.md ("Health report").
 
 use duofm_kernel::correspondence::{map_health, MapHealth};
 use duofm_kernel::fmap::PairOutput;
 use duofm_kernel::io::shape_npz::ShapeData;
-
-/// A map whose reversed triangles cover more than this share of the surface is reported
-/// as mirrored.
-pub const MIRRORED_MAX: f64 = 0.25;
-/// A map that reaches less than this share of the target's area, times the most it can
-/// reach (`min(1, n₁/n₂)`: a source with fewer vertices cannot hit them all), is reported as
-/// collapsed.
-pub const COVERAGE_MIN: f64 = 0.35;
-/// A map with more than this share of source edges torn apart (see
-/// `duofm_kernel::correspondence::health::JUMP`) is reported as torn.
-pub const JUMPS_MAX: f64 = 0.006;
+use duofm_kernel::matching::Repair;
 
 /// The health report of one map.
 #[derive(Clone, Debug)]
@@ -32,6 +23,8 @@ pub struct Report {
     pub loss_lap: f64,
     /// One sentence per figure out of bounds (empty for a map that looks healthy).
     pub warnings: Vec<String>,
+    /// What the orientation repair did (`None`: it did not run).
+    pub repair: Option<Repair>,
 }
 
 impl Report {
@@ -47,20 +40,19 @@ impl Report {
             .map_err(|e| format!("health report: {e}"))?;
         let pct = |x: f64| (100.0 * x).round();
         let mut warnings = Vec::new();
-        if health.mirrored > MIRRORED_MAX {
+        if health.looks_mirrored() {
             warnings.push(format!(
                 "this map looks mirrored on {} % of the surface (left and right swapped there)",
                 pct(health.mirrored)
             ));
         }
-        let reachable = (a.vertices.len() as f64 / b.vertices.len().max(1) as f64).min(1.0);
-        if health.coverage < COVERAGE_MIN * reachable {
+        if health.looks_collapsed(a.vertices.len(), b.vertices.len()) {
             warnings.push(format!(
                 "this map reaches only {} % of the target's surface (parts collapsed onto others)",
                 pct(health.coverage)
             ));
         }
-        if health.jumps > JUMPS_MAX {
+        if health.looks_torn() {
             warnings.push(format!(
                 "this map tears the surface: {:.1} % of the source's edges jump across the target \
                  (typically a part matched to the wrong place or side)",
@@ -72,7 +64,14 @@ impl Report {
             loss_c: fmap.loss_c,
             loss_lap: fmap.loss_lap,
             warnings,
+            repair: None,
         })
+    }
+
+    /// The report with what the orientation repair did to the map.
+    pub fn with_repair(mut self, repair: Option<Repair>) -> Self {
+        self.repair = repair;
+        self
     }
 
     /// Whether every figure is within bounds.
@@ -93,7 +92,16 @@ impl Report {
             h.stretch_median,
             100.0 * h.jumps,
             self.loss_c
-        )
+        ) + &match self.repair {
+            Some(r) => format!(
+                "; repaired: mirrored {:.1} % → {:.1} % ({} round{} through the target's symmetry, ZoomOut)",
+                100.0 * r.mirrored_before,
+                100.0 * r.mirrored_after,
+                r.rounds,
+                if r.rounds == 1 { "" } else { "s" }
+            ),
+            None => String::new(),
+        }
     }
 
     /// The report as a JSON object (field names are a contract: kept stable).
@@ -110,7 +118,7 @@ impl Report {
         format!(
             "{{\"ok\":{},\"orientation_kept\":{},\"mirrored\":{},\"collapsed\":{},\
              \"coverage\":{},\"stretch_median\":{},\"jumps\":{},\"loss_c\":{},\
-             \"loss_lap\":{},\"warnings\":[{}]}}",
+             \"loss_lap\":{},\"warnings\":[{}],\"repair\":{}}}",
             self.ok(),
             num(h.orientation_kept),
             num(h.mirrored),
@@ -120,7 +128,17 @@ impl Report {
             num(h.jumps),
             num(self.loss_c),
             num(self.loss_lap),
-            warnings.join(",")
+            warnings.join(","),
+            match self.repair {
+                Some(r) => format!(
+                    "{{\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{}}}",
+                    num(r.mirrored_before),
+                    num(r.mirrored_after),
+                    r.rounds,
+                    r.flipped
+                ),
+                None => "null".to_string(),
+            }
         )
     }
 }

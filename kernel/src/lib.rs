@@ -22,8 +22,9 @@
 //! - [`correspondence`]: vertex maps and their evaluation (exact k-d tree nearest
 //!   neighbours, Dijkstra geodesics on the edge graph, `.vts` ground truth, geodesic
 //!   error and mirror fraction);
-//! - [`matching`]: a pair matched with a trained network (features, `C`, `T₁₂`), the
-//!   glue every host shares.
+//! - [`matching`]: a pair matched with a trained network (features, `C`, `T₁₂`, the
+//!   orientation repair of broken maps), the glue every host shares;
+//! - [`adapt`]: per-pair test-time adaptation of the network with the unsupervised loss.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
@@ -32,6 +33,7 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod adapt;
 pub mod correspondence;
 pub mod dense;
 pub mod descriptors;

@@ -8,8 +8,20 @@
 //! nearest neighbour of each row of `Φ₁ C₂₁ᵀ` among the rows of `Φ₂`
 //! (`correspondence::map_from_fmap`), optionally refined by ZoomOut (Melzi et al. 2019).
 //! Matching reads only the Laplacian basis: the complex one is not needed (`kq = 0`).
+//!
+//! **Orientation repair** (on by default, [`Refinement`]): when the map's own health report
+//! (`correspondence::map_health`) says it looks mirrored, collapsed or torn — which on shapes
+//! unlike the training set mostly means that part of the surface went to the mirror side —
+//! the map is refined by ZoomOut, then up to [`REPAIR_ROUNDS`] times the part whose images
+//! are reversed is sent back through the target's intrinsic symmetry
+//! (`correspondence::self_symmetry`, `correspondence::orientation_repair`) and refined
+//! again; a round is kept only when it lowers the mirrored share. A map that looks healthy
+//! is returned as the network gives it.
 
-use crate::correspondence::{map_from_fmap, zoomout};
+use crate::correspondence::{
+    low_pass, map_from_fmap, map_health, repair_with_symmetry, self_symmetry, vertex_orientation,
+    zoomout, MapHealth, SymmetryParams,
+};
 use crate::descriptors::{wks, WksParams};
 use crate::fmap::{pair_loss, FmapParams, PairOutput, PairShape};
 use crate::io::shape_npz::ShapeData;
@@ -22,6 +34,50 @@ use alloc::vec::Vec;
 /// commented-out variant.
 pub const ZOOMOUT: (usize, usize, usize) = (30, 100, 3);
 
+/// Rounds of the orientation repair at most (each: flip the mirrored part, then ZoomOut).
+pub const REPAIR_ROUNDS: usize = 2;
+
+/// ZoomOut settings inside the repair `(k_init, k_final, step)`: [`ZOOMOUT`]'s sizes in
+/// coarser steps (a third of the nearest-neighbour searches).
+pub const REPAIR_ZOOMOUT: (usize, usize, usize) = (30, 100, 10);
+
+/// Eigenfunctions the per-vertex orientation is smoothed on before the mirrored part is
+/// chosen (`correspondence::orientation_repair`).
+pub const REPAIR_SMOOTH: usize = 20;
+
+/// How a match is refined after the network's map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Refinement {
+    /// ZoomOut on every map ([`ZOOMOUT`]).
+    pub zoomout: bool,
+    /// The orientation repair of maps whose health report looks broken (module docs).
+    pub repair: bool,
+}
+
+impl Default for Refinement {
+    /// The default match: no ZoomOut on healthy maps, repair of broken ones.
+    fn default() -> Self {
+        Refinement {
+            zoomout: false,
+            repair: true,
+        }
+    }
+}
+
+/// What the orientation repair did to one map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Repair {
+    /// Mirrored share of the network's map (before ZoomOut).
+    pub mirrored_before: f64,
+    /// Mirrored share of the map returned.
+    pub mirrored_after: f64,
+    /// Rounds kept (0: ZoomOut alone was best).
+    pub rounds: usize,
+    /// Source vertices sent through the symmetry in the kept rounds.
+    pub flipped: usize,
+}
+
 /// The map layer's settings for matching: the defaults without the complex basis.
 pub fn match_params() -> FmapParams {
     FmapParams {
@@ -31,6 +87,7 @@ pub fn match_params() -> FmapParams {
 }
 
 /// A shape ready for matching: its precomputation, features and map-layer data.
+#[derive(Clone, Debug)]
 pub struct Prepared {
     /// The precomputation (cleaned, unit-area mesh).
     pub data: ShapeData,
@@ -56,12 +113,35 @@ pub fn prepare_with(
     data: ShapeData,
     tape: &mut Tape<f32>,
 ) -> Result<Prepared> {
-    let n = data.n();
     if data.evals.len() < match_params().k {
         return Err(Error::InvalidParameter {
             what: "matching needs at least as many eigenpairs as the functional map's size",
         });
     }
+    let features = network_features(net, &data, tape)?;
+    let pair = PairShape::new(
+        &data.evecs,
+        &data.evals,
+        &data.mass,
+        Vec::new(),
+        &[],
+        &match_params(),
+    )?;
+    Ok(Prepared {
+        features,
+        pair,
+        data,
+    })
+}
+
+/// The network's output on a precomputed shape (`n × c_out`, in f64): WKS in, features out,
+/// in inference mode on the caller's tape.
+pub fn network_features(
+    net: &DiffusionNet<f32>,
+    data: &ShapeData,
+    tape: &mut Tape<f32>,
+) -> Result<Vec<f64>> {
+    let n = data.n();
     let input = ShapeInput::<f32>::from_f64(
         &data.evecs,
         &data.evals,
@@ -80,25 +160,135 @@ pub fn prepare_with(
     }
     let mut out = vec![0.0f32; n * net.config.c_out];
     net.forward(&input, &w, Mode::Infer, tape, &mut out)?;
-    let pair = PairShape::new(
-        &data.evecs,
-        &data.evals,
-        &data.mass,
-        Vec::new(),
-        &[],
-        &match_params(),
-    )?;
-    Ok(Prepared {
-        features: out.iter().map(|&v| v as f64).collect(),
-        pair,
-        data,
-    })
+    Ok(out.iter().map(|&v| v as f64).collect())
 }
 
 /// The vertex map `T₁₂` (one target vertex per source vertex, both as prepared) and the
 /// map layer's output it came from (`C` and the pair's loss terms); `d` is the feature
-/// width, `refine` adds ZoomOut ([`ZOOMOUT`]).
+/// width, `refine` adds ZoomOut ([`ZOOMOUT`]). Broken maps are repaired (the default
+/// [`Refinement`]; [`vertex_map_refined`] chooses).
 pub fn vertex_map_and_fmap(
+    a: &Prepared,
+    b: &Prepared,
+    d: usize,
+    refine: bool,
+) -> Result<(Vec<usize>, PairOutput)> {
+    let r = Refinement {
+        zoomout: refine,
+        ..Refinement::default()
+    };
+    vertex_map_refined(a, b, d, r).map(|(t, o, _)| (t, o))
+}
+
+/// [`vertex_map_and_fmap`] with its refinement chosen, and what the repair did (`None`
+/// when it did not run: repair off, or a map that looks healthy).
+pub fn vertex_map_refined(
+    a: &Prepared,
+    b: &Prepared,
+    d: usize,
+    r: Refinement,
+) -> Result<(Vec<usize>, PairOutput, Option<Repair>)> {
+    let (mut t, o) = network_map(a, b, d, r.zoomout)?;
+    let mut repair = None;
+    if r.repair {
+        let h = health(a, b, &t)?;
+        if h.looks_broken(a.data.n(), b.data.n()) {
+            let (t2, rep) = repair_map(a, b, t, h, r.zoomout)?;
+            t = t2;
+            repair = Some(rep);
+        }
+    }
+    Ok((t, o, repair))
+}
+
+fn health(a: &Prepared, b: &Prepared, t: &[usize]) -> Result<MapHealth> {
+    map_health(
+        &a.data.vertices,
+        &a.data.faces,
+        &b.data.vertices,
+        &b.data.faces,
+        t,
+    )
+}
+
+/// ZoomOut of `t` with `(k_init, k_final, step)` (the final size capped by both spectra).
+fn refine_zoomout(
+    a: &Prepared,
+    b: &Prepared,
+    t: &mut [usize],
+    (k0, k1, step): (usize, usize, usize),
+) -> Result<()> {
+    let (ka, kb) = (a.data.evals.len(), b.data.evals.len());
+    let k1 = k1.min(ka).min(kb);
+    zoomout(
+        &a.data.evecs,
+        a.data.n(),
+        ka,
+        &a.data.mass,
+        &b.data.evecs,
+        b.data.n(),
+        kb,
+        t,
+        k0.min(k1),
+        k1,
+        step,
+    )
+}
+
+/// The orientation repair of `t` (health `h`; `zoomed`: `t` is already refined).
+fn repair_map(
+    a: &Prepared,
+    b: &Prepared,
+    mut t: Vec<usize>,
+    h: MapHealth,
+    zoomed: bool,
+) -> Result<(Vec<usize>, Repair)> {
+    if !zoomed {
+        refine_zoomout(a, b, &mut t, REPAIR_ZOOMOUT)?;
+    }
+    let mut cur = health(a, b, &t)?;
+    let mut rep = Repair {
+        mirrored_before: h.mirrored,
+        mirrored_after: cur.mirrored,
+        rounds: 0,
+        flipped: 0,
+    };
+    let sym = self_symmetry(
+        &b.data,
+        &b.pair,
+        &match_params(),
+        &SymmetryParams::default(),
+    )?;
+    let ld = a.data.evals.len();
+    for _ in 0..REPAIR_ROUNDS {
+        let o = vertex_orientation(
+            &a.data.vertices,
+            &a.data.faces,
+            &b.data.vertices,
+            &b.data.faces,
+            &t,
+        )?;
+        let smooth = low_pass(&a.data.evecs, ld, &a.data.mass, &o, REPAIR_SMOOTH);
+        let (mut t2, flipped) = repair_with_symmetry(&t, &smooth, &sym)?;
+        if flipped == 0 {
+            break;
+        }
+        refine_zoomout(a, b, &mut t2, REPAIR_ZOOMOUT)?;
+        let h2 = health(a, b, &t2)?;
+        if h2.mirrored >= cur.mirrored {
+            break;
+        }
+        t = t2;
+        cur = h2;
+        rep.rounds += 1;
+        rep.flipped += flipped;
+        rep.mirrored_after = cur.mirrored;
+    }
+    Ok((t, rep))
+}
+
+/// The network's map, with ZoomOut when `refine`.
+fn network_map(
     a: &Prepared,
     b: &Prepared,
     d: usize,
@@ -118,21 +308,7 @@ pub fn vertex_map_and_fmap(
         fm.k,
     )?;
     if refine {
-        let (k0, k1, step) = ZOOMOUT;
-        let k1 = k1.min(ka).min(kb);
-        zoomout(
-            &a.data.evecs,
-            a.data.n(),
-            ka,
-            &a.data.mass,
-            &b.data.evecs,
-            b.data.n(),
-            kb,
-            &mut t,
-            k0.min(k1),
-            k1,
-            step,
-        )?;
+        refine_zoomout(a, b, &mut t, ZOOMOUT)?;
     }
     Ok((t, o))
 }

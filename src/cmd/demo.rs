@@ -1,4 +1,4 @@
-//! `duofm demo [--out-dir DIR] [--level 4] [--model M] [--zoomout]`: the main job on the
+//! `duofm demo [--out-dir DIR] [--level 4] [--model M] [--zoomout] [--no-repair]`: the main job on the
 //! bundled default pair. Writes the project's generated pair (`demo_a.off`, the blob, and
 //! `demo_b.off`, a bent and twisted copy with the same connectivity), matches A to B with the
 //! shipped model (`map.txt`, one B index per A vertex), writes B coloured by A's colours
@@ -8,12 +8,18 @@
 use crate::cmd::{match_meshes, MatchOptions};
 use duofm_kernel::correspondence::{geodesic_errors, geodesic_matrix, DistanceMatrix, EdgeGraph};
 use duofm_kernel::io::write_off;
+use duofm_kernel::matching::Refinement;
 use duofm_kernel::mesh::shapes::demo_pair;
 use duofm_kernel::mesh::{clean, normalize_unit_area};
 use std::path::Path;
 
 /// Runs `duofm demo`.
-pub fn demo(out_dir: &Path, level: u32, model: Option<&Path>, zoomout: bool) -> Result<(), String> {
+pub fn demo(
+    out_dir: &Path,
+    level: u32,
+    model: Option<&Path>,
+    refine: Refinement,
+) -> Result<(), String> {
     std::fs::create_dir_all(out_dir)
         .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
     let (a, b) = demo_pair(level);
@@ -31,7 +37,8 @@ pub fn demo(out_dir: &Path, level: u32, model: Option<&Path>, zoomout: bool) -> 
         &MatchOptions {
             model,
             color_out: Some(&colored),
-            refine: zoomout,
+            refine,
+            adapt: None,
             json: false,
             working: duofm::multires::WORKING_VERTICES,
         },

@@ -1,16 +1,18 @@
 //! `duofm eval --shapes DIR --corres DIR [--pairs PAIRS.txt] [--model M] [--json]
-//! [--zoomout]`: the benchmark score of digest §5 — for each pair, the mean geodesic error
+//! [--zoomout] [--no-repair] [--adapt N]`: the benchmark score of digest §5 — for each pair, the mean geodesic error
 //! over the `.vts` template points on the unit-area target, ×100, and the fraction of
 //! template points sent to the mirror side (`.sym.vts`), then their means over pairs.
 //! Without `--pairs`, all ordered pairs of the folder's shapes are evaluated.
 
 use crate::cache::precomputed;
 use crate::cmd::train::mesh_files;
-use duofm::pipeline::{load_model, prepare, vertex_map_and_fmap, Prepared};
+use duofm::adapt::{adapt_pair, AdaptOptions};
+use duofm::pipeline::{load_model, prepare, Prepared};
 use duofm::report::Report;
 use duofm_kernel::correspondence::{
     geodesic_errors, geodesic_matrix, mirror_fraction, parse_vts, DistanceMatrix, EdgeGraph,
 };
+use duofm_kernel::matching::{vertex_map_refined, Refinement};
 use duofm_kernel::nn::Tape;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -23,7 +25,8 @@ pub struct EvalArgs {
     pub pairs: Option<PathBuf>,
     pub model: Option<PathBuf>,
     pub json: bool,
-    pub zoomout: bool,
+    pub refine: Refinement,
+    pub adapt: Option<AdaptOptions>,
     pub cache: Option<PathBuf>,
 }
 
@@ -126,10 +129,15 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
                 .get(nm)
                 .ok_or(format!("{}: no mesh called {nm}", args.shapes.display()))?;
             let (d, _) = precomputed(f, &cache, 128, 0)?;
-            prepared.insert(
-                nm.clone(),
-                prepare(&net, d, &f.display().to_string(), &mut tape)?,
-            );
+            let mut p = prepare(&net, d, &f.display().to_string(), &mut tape)?;
+            // The adaptation's Q term needs the complex spectrum: once per shape.
+            if args.adapt.is_some_and(|a| a.use_q)
+                && duofm_kernel::adapt::is_closed_manifold(&p.data).map_err(|e| e.to_string())?
+            {
+                duofm_kernel::adapt::add_connection_spectrum(&mut p.data)
+                    .map_err(|e| format!("{nm}: {e}"))?;
+            }
+            prepared.insert(nm.clone(), p);
             eprint!("\rduofm: {} shapes ready", prepared.len());
         }
     }
@@ -139,6 +147,7 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
     order.sort_by(|&i, &j| pairs[i].1.cmp(&pairs[j].1));
     let mut rows = Vec::with_capacity(pairs.len());
     let mut current: Option<(String, Vec<f32>)> = None;
+    let mut adapt_seconds = 0.0;
     for (done, &pi) in order.iter().enumerate() {
         let (a, b) = &pairs[pi];
         let (pa, pb) = (&prepared[a], &prepared[b]);
@@ -153,8 +162,21 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
         }
         let dm = &current.as_ref().unwrap().1;
         let mut dist = DistanceMatrix::new(dm, pb.data.n()).map_err(|e| e.to_string())?;
-        let (t12, fmap) = vertex_map_and_fmap(pa, pb, net.config.c_out, args.zoomout)?;
-        let report = Report::new(&pa.data, &pb.data, &t12, &fmap)?;
+        let adapted;
+        let (pa, pb) = match &args.adapt {
+            Some(ao) => {
+                let (mut xa, mut xb) = (pa.clone(), pb.clone());
+                let ad = adapt_pair(&net, &mut xa, &mut xb, ao, &mut |_, _| {})
+                    .map_err(|e| format!("{a} → {b}: {e}"))?;
+                adapt_seconds += ad.seconds;
+                adapted = (xa, xb);
+                (&adapted.0, &adapted.1)
+            }
+            None => (pa, pb),
+        };
+        let (t12, fmap, repair) = vertex_map_refined(pa, pb, net.config.c_out, args.refine)
+            .map_err(|e| format!("{a} → {b}: {e}"))?;
+        let report = Report::new(&pa.data, &pb.data, &t12, &fmap)?.with_repair(repair);
         let vts1 = read_vts(&args.corres, a, ".vts", pa)?
             .ok_or(format!("{}: no {a}.vts", args.corres.display()))?;
         let vts2 = read_vts(&args.corres, b, ".vts", pb)?
@@ -198,7 +220,10 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
             "n_pairs": rows.len(),
             "n_flagged": flagged,
             "worst_error_x100": worst,
-            "zoomout": args.zoomout,
+            "zoomout": args.refine.zoomout,
+            "repair": args.refine.repair,
+            "adapt_steps": args.adapt.map(|a| a.steps).unwrap_or(0),
+            "adapt_seconds": adapt_seconds,
         });
         println!(
             "{}",

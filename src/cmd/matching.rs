@@ -1,4 +1,4 @@
-//! `duofm match A B [--model M] --out MAP.txt [--color-out B_colored.ply] [--zoomout]
+//! `duofm match A B [--model M] --out MAP.txt [--color-out B_colored.ply] [--zoomout] [--no-repair]
 //! [--json]`.
 //!
 //! Every match comes with its health report (`duofm::report`): printed on stderr, written
@@ -9,10 +9,12 @@
 //! the nearest kept vertex). Boundaries, non-manifold edges and duplicate triangles are
 //! fine: matching needs only the Laplacian basis, not the complex one.
 
+use duofm::adapt::{adapt_pair, AdaptOptions};
 use duofm::load::load;
-use duofm::matcher::{coordinate_colors, match_sides, prepare_pair, Timed};
+use duofm::matcher::{coordinate_colors, match_sides_with, prepare_pair, Timed};
 use duofm::pipeline::load_model;
 use duofm_kernel::io::write_ply;
+use duofm_kernel::matching::Refinement;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -35,8 +37,10 @@ pub struct MatchOptions<'a> {
     pub model: Option<&'a Path>,
     /// Where to write the target coloured by the source's colours.
     pub color_out: Option<&'a Path>,
-    /// Refine with ZoomOut.
-    pub refine: bool,
+    /// ZoomOut and the orientation repair.
+    pub refine: Refinement,
+    /// Adapt the network to the pair first.
+    pub adapt: Option<AdaptOptions>,
     /// Print the result and the health report as JSON on stdout.
     pub json: bool,
     /// The working resolution (`duofm::multires`; 0: always the full meshes).
@@ -48,11 +52,41 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
     let t0 = Instant::now();
     let (color_out, refine, json) = (o.color_out, o.refine, o.json);
     let net = load_model(o.model)?;
-    let ((sa, ta), (sb, tb)) = prepared_pair(a, b, &net, o.working)?;
+    let ((mut sa, ta), (mut sb, tb)) = prepared_pair(a, b, &net, o.working)?;
+    let mut adapt_json = String::from("null");
+    if let Some(ao) = &o.adapt {
+        let mut last = 0.0;
+        let ad = adapt_pair(&net, &mut sa.prepared, &mut sb.prepared, ao, &mut |i, r| {
+            last = r.loss;
+            eprint!("\rduofm: adapting {i}/{} (loss {:.3})", ao.steps, r.loss);
+        })?;
+        eprintln!();
+        eprintln!(
+            "duofm: adapted in {:.2} s ({:.3} s a step{}, set-up {:.2} s); pair loss {:.3} -> {:.3}",
+            ad.seconds,
+            ad.seconds / ao.steps as f64,
+            if ad.with_q { ", with the Q term" } else { ", without the Q term (a mesh is not a closed manifold)" },
+            ad.setup_seconds,
+            ad.loss.0,
+            ad.loss.1
+        );
+        let _ = last;
+        adapt_json = format!(
+            "{{\"steps\":{},\"lr\":{},\"seed\":{},\"with_q\":{},\"loss_before\":{},\"loss_after\":{},\"seconds\":{},\"seconds_per_step\":{}}}",
+            ao.steps,
+            ao.lr,
+            ao.seed,
+            ad.with_q,
+            ad.loss.0,
+            ad.loss.1,
+            ad.seconds,
+            ad.seconds / ao.steps as f64
+        );
+    }
     let (la, lb) = (&sa.loaded, &sb.loaded);
     let t = Instant::now();
     let d = net.config.c_out;
-    let m = match_sides(&sa, &sb, d, refine)?;
+    let m = match_sides_with(&sa, &sb, d, refine)?;
     let map = m.file_map(&sa, &sb);
     let report = m.report;
     let tmap = t.elapsed().as_secs_f64();
@@ -63,7 +97,7 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
     std::fs::write(out, text).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     if let Some(co) = color_out {
         // B's vertices take the colour of the A vertex matched to them (the map B → A).
-        let t21 = match_sides(&sb, &sa, d, refine)?.clean;
+        let t21 = match_sides_with(&sb, &sa, d, refine)?.clean;
         let ca = coordinate_colors(la.mesh.vertices());
         let fb = duofm::matcher::file_to_clean(lb);
         let colors: Vec<[u8; 3]> = fb.iter().map(|&c| ca[t21[c]]).collect();
@@ -84,7 +118,7 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
         la.read.mesh.n_vertices(),
         b.display(),
         lb.read.mesh.n_vertices(),
-        if refine { " with ZoomOut" } else { "" },
+        if refine.zoomout { " with ZoomOut" } else { "" },
         out.display(),
     );
     let (wa, wb) = (sa.prepared.data.n(), sb.prepared.data.n());
@@ -99,10 +133,11 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
     }
     if json {
         println!(
-            "{{\"map\":{},\"source_vertices\":{},\"target_vertices\":{},\"working_vertices\":[{wa},{wb}],\"zoomout\":{refine},\"seconds\":{{\"total\":{total},\"source\":{ta},\"target\":{tb},\"map\":{tmap}}},\"health\":{}}}",
+            "{{\"map\":{},\"source_vertices\":{},\"target_vertices\":{},\"working_vertices\":[{wa},{wb}],\"zoomout\":{},\"seconds\":{{\"total\":{total},\"source\":{ta},\"target\":{tb},\"map\":{tmap}}},\"health\":{},\"adapt\":{adapt_json}}}",
             duofm::report::json_string(&out.display().to_string()),
             la.read.mesh.n_vertices(),
             lb.read.mesh.n_vertices(),
+            refine.zoomout,
             report.to_json()
         );
     }

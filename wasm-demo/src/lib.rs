@@ -38,15 +38,12 @@ mod report;
 pub mod codec;
 pub mod default_pair;
 
+use duofm_kernel::adapt::{add_connection_spectrum, PairAdaptation, ADAPT_SEED};
 use duofm_kernel::dense::GemmScalar;
-use duofm_kernel::eigen::{generalized_smallest, SpectrumParams};
-use duofm_kernel::fmap::FmapParams;
-use duofm_kernel::geometry::ShapeOperators;
 use duofm_kernel::io::{read_mesh, write_ply, MeshFormat, ReadLimits};
 use duofm_kernel::mesh::normalize_unit_area;
 use duofm_kernel::nn::{DiffusionNet, Tape};
 use duofm_kernel::precompute::precompute;
-use duofm_kernel::train::{TrainShape, Trainer};
 use duofm_kernel::Error;
 use wasm_bindgen::prelude::*;
 
@@ -63,7 +60,7 @@ pub const DEFAULT_MAX_VERTICES: u32 = 2_000_000;
 /// Size of the Laplacian basis (as `duofm match`).
 pub const K_EIG: usize = 128;
 /// Size of the complex basis for fine-tuning with the `Q` term (DUO-FM's `k_Q`).
-pub const K_Q: usize = 20;
+pub const K_Q: usize = duofm_kernel::adapt::K_Q;
 
 fn js_err(e: impl core::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
@@ -546,37 +543,11 @@ impl MatchResult {
 }
 
 /// Unsupervised fine-tuning of the network on one pair with the DUO-FM loss (no ground
-/// truth): Adam steps alternating the two orders of the pair.
+/// truth): the kernel's [`PairAdaptation`] (`duofm match --adapt`'s code path), Adam steps
+/// alternating the two orders of the pair.
 #[wasm_bindgen]
 pub struct FineTuner {
-    trainer: Trainer,
-    a: TrainShape,
-    b: TrainShape,
-    steps: u64,
-    with_q: bool,
-}
-
-/// The connection-Laplacian spectrum (`precompute`'s `kq` part) added to a shape.
-fn add_complex(shape: &mut Shape) -> Result<(), JsError> {
-    let name = shape.name.clone();
-    let e = |err: Error| js_err(format!("{name}: {err}"));
-    // The mesh that was precomputed: the working mesh of a simplified shape.
-    let mesh = shape.working_mesh();
-    let ops = ShapeOperators::compute(mesh).map_err(e)?;
-    let c = generalized_smallest(
-        &ops.connection_laplacian,
-        &ops.mass_voronoi,
-        &SpectrumParams::connection(K_Q.min(mesh.n_vertices())),
-    )
-    .map_err(e)?;
-    let p = shape
-        .prepared
-        .as_mut()
-        .ok_or_else(|| js_err(format!("{name}: features not computed")))?;
-    p.data.cevals = c.values;
-    p.data.cevecs = c.vectors;
-    p.data.grad_c = Some(ops.grad_complex.clone());
-    Ok(())
+    adaptation: PairAdaptation,
 }
 
 #[wasm_bindgen]
@@ -595,57 +566,51 @@ impl FineTuner {
         let with_q = use_q && a.is_closed_manifold() && b.is_closed_manifold();
         if with_q {
             for s in [&mut *a, &mut *b] {
-                if s.prepared()?.data.cevals.is_empty() {
-                    add_complex(s)?;
+                let name = s.name.clone();
+                let p = s
+                    .prepared
+                    .as_mut()
+                    .ok_or_else(|| js_err(format!("{name}: features not computed")))?;
+                if p.data.cevals.is_empty() {
+                    add_connection_spectrum(&mut p.data)
+                        .map_err(|e| js_err(format!("{name}: {e}")))?;
                 }
             }
         }
-        let fm = FmapParams {
-            kq: if with_q { K_Q } else { 0 },
-            ..FmapParams::default()
-        };
-        let ta = TrainShape::new(&a.prepared()?.data, &fm).map_err(js_err)?;
-        let tb = TrainShape::new(&b.prepared()?.data, &fm).map_err(js_err)?;
-        let mut trainer = Trainer::new(model.net.clone(), fm);
-        trainer.adam.lr = lr;
-        Ok(FineTuner {
-            trainer,
-            a: ta,
-            b: tb,
-            steps: 0,
+        let adaptation = PairAdaptation::new(
+            &model.net,
+            &a.prepared()?.data,
+            &b.prepared()?.data,
+            lr,
             with_q,
-        })
+            ADAPT_SEED,
+        )
+        .map_err(js_err)?;
+        Ok(FineTuner { adaptation })
     }
 
     /// Whether the loss includes the `Q` term.
     pub fn with_q(&self) -> bool {
-        self.with_q
+        self.adaptation.with_q()
     }
 
     /// One step (even steps source → target, odd steps target → source); returns
     /// `[loss, loss_c, loss_q]`.
     pub fn step(&mut self) -> Result<Vec<f64>, JsError> {
-        let seed = 0xD00F_u64 ^ self.steps.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let r = if self.steps.is_multiple_of(2) {
-            self.trainer.step(&self.a, &self.b, seed)
-        } else {
-            self.trainer.step(&self.b, &self.a, seed)
-        }
-        .map_err(js_err)?;
-        self.steps += 1;
+        let r = self.adaptation.step().map_err(js_err)?;
         Ok(vec![r.loss, r.loss_c, r.loss_q])
     }
 
     /// The loss of the pair (source → target) in evaluation mode.
     pub fn evaluate(&mut self) -> Result<Vec<f64>, JsError> {
-        let r = self.trainer.evaluate(&self.a, &self.b).map_err(js_err)?;
+        let r = self.adaptation.evaluate().map_err(js_err)?;
         Ok(vec![r.loss, r.loss_c, r.loss_q])
     }
 
     /// The network as trained so far.
     pub fn model(&self) -> Model {
         Model {
-            net: self.trainer.net.clone(),
+            net: self.adaptation.net().clone(),
         }
     }
 }

@@ -43,6 +43,16 @@ pub const JUMP: f64 = 0.1;
 /// mean).
 pub const EDGES: f64 = 4.0;
 
+/// A map whose reversed triangles cover more than this share of the surface looks
+/// mirrored.
+pub const MIRRORED_MAX: f64 = 0.25;
+/// A map that reaches less than this share of the target's area, times the most it can
+/// reach (`min(1, n₁/n₂)`: a source with fewer vertices cannot hit them all), looks
+/// collapsed.
+pub const COVERAGE_MIN: f64 = 0.35;
+/// A map with more than this share of source edges torn apart ([`JUMP`]) looks torn.
+pub const JUMPS_MAX: f64 = 0.006;
+
 /// The figures of [`map_health`]; every fraction is in `[0, 1]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -60,6 +70,30 @@ pub struct MapHealth {
     pub stretch_median: f64,
     /// Share of source edges whose image is a jump (see the module docs).
     pub jumps: f64,
+}
+
+impl MapHealth {
+    /// Whether the map looks mirrored ([`MIRRORED_MAX`]).
+    pub fn looks_mirrored(&self) -> bool {
+        self.mirrored > MIRRORED_MAX
+    }
+
+    /// Whether the map looks collapsed ([`COVERAGE_MIN`]) for a source of `n1` and a target
+    /// of `n2` vertices.
+    pub fn looks_collapsed(&self, n1: usize, n2: usize) -> bool {
+        let reachable = (n1 as f64 / n2.max(1) as f64).min(1.0);
+        self.coverage < COVERAGE_MIN * reachable
+    }
+
+    /// Whether the map looks torn ([`JUMPS_MAX`]).
+    pub fn looks_torn(&self) -> bool {
+        self.jumps > JUMPS_MAX
+    }
+
+    /// Whether any figure is out of bounds.
+    pub fn looks_broken(&self, n1: usize, n2: usize) -> bool {
+        self.looks_mirrored() || self.looks_collapsed(n1, n2) || self.looks_torn()
+    }
 }
 
 fn norm(a: [f64; 3]) -> f64 {

@@ -25,6 +25,8 @@ pub mod geodesic_error;
 pub mod health;
 pub mod kd_tree;
 pub mod nearest;
+pub mod orientation_repair;
+pub mod symmetry;
 pub mod vts;
 
 pub use extract::{map_from_fmap, nearest_rows, zoomout};
@@ -36,4 +38,6 @@ pub use geodesic_error::{
 pub use health::{map_health, MapHealth};
 pub use kd_tree::{squared_distance, KdTree, Nearest, DEFAULT_LEAF_SIZE};
 pub use nearest::nearest_exact;
+pub use orientation_repair::{low_pass, repair_with_symmetry, vertex_orientation};
+pub use symmetry::{self_symmetry, SymmetryParams};
 pub use vts::parse_vts;

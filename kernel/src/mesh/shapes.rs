@@ -103,6 +103,45 @@ pub fn demo_blob(level: u32) -> TriMesh {
     TriMesh::new(v, f).expect("demo blob is valid by construction")
 }
 
+/// A bumpy ellipsoid whose only symmetry is the reflection `x → −x`: the icosphere (whose
+/// vertex set that reflection maps to itself) scaled to semi-axes `(1, 0.6, 0.4)`, with two
+/// mirrored bumps and one on the plane `x = 0`. For tests of orientation-aware code: it
+/// has a left and a right that only the orientation tells apart.
+pub fn symmetric_blob(level: u32) -> TriMesh {
+    let (mut v, f) = icosphere(level).into_parts();
+    let bumps: [([f64; 3], f64, f64); 3] = [
+        ([0.6, 0.5, 0.4], 0.35, 0.3),
+        ([-0.6, 0.5, 0.4], 0.35, 0.3),
+        ([0.0, -0.8, 0.5], 0.3, 0.25),
+    ];
+    for p in &mut v {
+        let mut r = 1.0;
+        for (c, width, height) in &bumps {
+            let n = libm::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+            let d = [p[0] - c[0] / n, p[1] - c[1] / n, p[2] - c[2] / n];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            r += height * libm::exp(-d2 / (width * width));
+        }
+        *p = [p[0] * r, 0.6 * p[1] * r, 0.4 * p[2] * r];
+    }
+    TriMesh::new(v, f).expect("symmetric blob is valid by construction")
+}
+
+/// For each vertex of a mesh symmetric under `x → −x` (as [`symmetric_blob`]), the vertex at
+/// its mirror position (the nearest one; `O(n²)`, for tests).
+pub fn mirror_vertices(mesh: &TriMesh) -> Vec<usize> {
+    let v = mesh.vertices();
+    v.iter()
+        .map(|p| {
+            let m = [-p[0], p[1], p[2]];
+            let d = |q: &[f64; 3]| (0..3).map(|c| (q[c] - m[c]) * (q[c] - m[c])).sum::<f64>();
+            (0..v.len())
+                .min_by(|&i, &j| d(&v[i]).total_cmp(&d(&v[j])))
+                .unwrap_or(0)
+        })
+        .collect()
+}
+
 /// Curvature of the default pair's bend (1 / radius, in the blob's units; long axis ≈ ±1.3).
 pub const DEMO_BEND: f64 = 0.6;
 /// Twist of the default pair about its long axis, radians per unit length.

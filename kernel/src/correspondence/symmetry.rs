@@ -1,0 +1,149 @@
+//! A shape's intrinsic reflective self-symmetry, without landmarks or training.
+//!
+//! A reflective intrinsic symmetry `S` (left ↔ right of a person or an animal) is an
+//! isometry that reverses the orientation. Any intrinsic descriptor — the WKS channels `fᵢ`
+//! (`descriptors::wks`) — is invariant, `fᵢ ∘ S = fᵢ`, and every orientation field
+//! `wᵢ = ⟨n × ∇f̃ᵢ, ∇f̃ⱼ⟩` of two of them (`descriptors::orientation`) changes sign,
+//! `wᵢ ∘ S = −wᵢ`. So `S`'s functional map `D` solves the same regularised problem as a
+//! pair's map (`fmap::pair_loss`, DUO-FM's eq. 1 with the resolvent mask, on the shape and
+//! itself), with descriptors `[f, w]` on one side and `[f, −w]` on the other: the identity
+//! fits the first half exactly and the second not at all, the symmetry fits both. The
+//! vertex map comes from `D` by nearest neighbours (`map_from_fmap`) and is then refined
+//! by ZoomOut on the shape and itself (Melzi et al. 2019). This is the classical idea of
+//! Ovsjanikov, Sun & Guibas 2008 (symmetries act on the Laplacian eigenfunctions as signs)
+//! with the sign pattern found by a least-squares solve instead of a search.
+//!
+//! A shape without such a symmetry still gets a map: the caller decides whether to trust
+//! it (the orientation repair keeps a repaired map only when it is better).
+
+use alloc::vec::Vec;
+
+use crate::correspondence::{map_from_fmap, zoomout};
+use crate::descriptors::{orientation_descriptors, wks, OrientationParams, WksParams};
+use crate::error::{Error, Result};
+use crate::fmap::{pair_loss, FmapParams, PairShape};
+use crate::io::shape_npz::ShapeData;
+
+/// Settings of [`self_symmetry`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SymmetryParams {
+    /// The orientation fields (pairs of WKS channels, their smoothing and weight).
+    pub orientation: OrientationParams,
+    /// ZoomOut's final size (from the solve's `k`); at most the spectrum's.
+    pub k_zoomout: usize,
+    /// ZoomOut's step.
+    pub zoomout_step: usize,
+}
+
+impl Default for SymmetryParams {
+    fn default() -> Self {
+        SymmetryParams {
+            orientation: OrientationParams {
+                k_smooth: 30,
+                shift: 16,
+                weight: 1.0,
+            },
+            k_zoomout: 100,
+            zoomout_step: 10,
+        }
+    }
+}
+
+/// The vertex map of `data`'s intrinsic reflective symmetry (`S(v)` for every vertex `v`),
+/// with `pair` the shape's map-layer data for `fm` (see the module docs).
+pub fn self_symmetry(
+    data: &ShapeData,
+    pair: &PairShape,
+    fm: &FmapParams,
+    p: &SymmetryParams,
+) -> Result<Vec<usize>> {
+    let n = data.n();
+    let ld = data.evals.len();
+    if ld < fm.k || pair.n != n {
+        return Err(Error::InvalidParameter {
+            what:
+                "self-symmetry: fewer eigenpairs than the map's size, or another shape's map data",
+        });
+    }
+    let f = wks(&data.evals, &data.evecs, n, &WksParams::default())?;
+    let d = f.len() / n.max(1);
+    let w = orientation_descriptors(
+        &data.evecs,
+        ld,
+        &data.mass,
+        &data.grad_x,
+        &data.grad_y,
+        &f,
+        d,
+        &p.orientation,
+    )?;
+    let mut plus = Vec::with_capacity(2 * n * d);
+    let mut minus = Vec::with_capacity(2 * n * d);
+    for (fr, wr) in f.chunks_exact(d).zip(w.chunks_exact(d)) {
+        plus.extend_from_slice(fr);
+        plus.extend_from_slice(wr);
+        minus.extend_from_slice(fr);
+        minus.extend(wr.iter().map(|x| -x));
+    }
+    let out = pair_loss(pair, pair, &plus, &minus, 2 * d, fm, None)?;
+    let mut s = map_from_fmap(&data.evecs, n, ld, &data.evecs, n, ld, &out.c, fm.k)?;
+    let kz = p.k_zoomout.min(ld);
+    if kz > fm.k {
+        zoomout(
+            &data.evecs,
+            n,
+            ld,
+            &data.mass,
+            &data.evecs,
+            n,
+            ld,
+            &mut s,
+            fm.k,
+            kz,
+            p.zoomout_step.max(1),
+        )?;
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::normalize_unit_area;
+    use crate::mesh::shapes::{mirror_vertices, symmetric_blob};
+    use crate::precompute::precompute;
+
+    #[test]
+    fn finds_the_reflection_of_a_symmetric_blob() {
+        let mut m = symmetric_blob(3);
+        normalize_unit_area(&mut m).unwrap();
+        let mirror = mirror_vertices(&m);
+        let data = precompute(&m, 128, 0).unwrap();
+        let fm = crate::matching::match_params();
+        let pair =
+            PairShape::new(&data.evecs, &data.evals, &data.mass, Vec::new(), &[], &fm).unwrap();
+        let s = self_symmetry(&data, &pair, &fm, &SymmetryParams::default()).unwrap();
+        // Within two edge lengths of the true mirror vertex, nearly everywhere; the identity
+        // (what descriptors alone would give) is far from it off the plane x = 0.
+        let v = m.vertices();
+        let dist = |a: usize, b: usize| {
+            let (p, q) = (v[a], v[b]);
+            libm::sqrt((0..3).map(|c| (p[c] - q[c]) * (p[c] - q[c])).sum::<f64>())
+        };
+        let edge = {
+            let f = m.faces()[0];
+            dist(f[0] as usize, f[1] as usize)
+        };
+        let close = (0..v.len())
+            .filter(|&i| dist(s[i], mirror[i]) < 2.0 * edge)
+            .count();
+        assert!(
+            close as f64 > 0.9 * v.len() as f64,
+            "{close} of {}",
+            v.len()
+        );
+        let off_plane = (0..v.len()).filter(|&i| dist(i, mirror[i]) > 4.0 * edge);
+        let fixed = off_plane.filter(|&i| dist(s[i], i) < 2.0 * edge).count();
+        assert!(fixed < v.len() / 50, "{fixed} vertices map to themselves");
+    }
+}
