@@ -67,16 +67,7 @@ pub fn self_symmetry(
     }
     let f = wks(&data.evals, &data.evecs, n, &WksParams::default())?;
     let d = f.len() / n.max(1);
-    let w = orientation_descriptors(
-        &data.evecs,
-        ld,
-        &data.mass,
-        &data.grad_x,
-        &data.grad_y,
-        &f,
-        d,
-        &p.orientation,
-    )?;
+    let w = orientation_descriptors(data, &f, d, &p.orientation)?;
     let mut plus = Vec::with_capacity(2 * n * d);
     let mut minus = Vec::with_capacity(2 * n * d);
     for (fr, wr) in f.chunks_exact(d).zip(w.chunks_exact(d)) {

@@ -25,7 +25,7 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::error::{Error, Result};
-use crate::sparse::Csr;
+use crate::io::shape_npz::ShapeData;
 
 /// Settings of [`orientation_descriptors`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,18 +60,16 @@ fn rms(x: &[f64], d: usize, mass: &[f64]) -> f64 {
 }
 
 /// The `d` orientation fields `w(f̃ᵢ, f̃ⱼ)`, `j = i + s mod d`, of the features `f`
-/// (`n × d` row-major), as an `n × d` row-major block. `evecs` is `n × k_all` row-major
-/// (`k_all ≥ p.k_smooth`), `mass` the lumped mass, `grad_x`/`grad_y` the tangent gradients.
+/// (`n × d` row-major) on the precomputed shape `s` (its eigenvectors, at least
+/// `p.k_smooth`, lumped mass and tangent gradients), as an `n × d` row-major block.
 pub fn orientation_descriptors(
-    evecs: &[f64],
-    k_all: usize,
-    mass: &[f64],
-    grad_x: &Csr<f64>,
-    grad_y: &Csr<f64>,
+    s: &ShapeData,
     f: &[f64],
     d: usize,
     p: &OrientationParams,
 ) -> Result<Vec<f64>> {
+    let (evecs, k_all, mass) = (&s.evecs, s.evals.len(), &s.mass);
+    let (grad_x, grad_y) = (&s.grad_x, &s.grad_y);
     let n = mass.len();
     let k = p.k_smooth;
     if d == 0 || k == 0 || k > k_all || evecs.len() != n * k_all || f.len() != n * d {
@@ -106,7 +104,7 @@ pub fn orientation_descriptors(
     let mut gy = vec![0.0f64; n * d];
     grad_x.mul_dense(&smooth, d, &mut gx)?;
     grad_y.mul_dense(&smooth, d, &mut gy)?;
-    let s = p.shift % d;
+    let sh = p.shift % d;
     let mut w = smooth; // reuse the buffer
     for ((wr, xr), yr) in w
         .chunks_exact_mut(d)
@@ -114,7 +112,7 @@ pub fn orientation_descriptors(
         .zip(gy.chunks_exact(d))
     {
         for (i, wi) in wr.iter_mut().enumerate() {
-            let j = (i + s) % d;
+            let j = (i + sh) % d;
             *wi = xr[i] * yr[j] - yr[i] * xr[j];
         }
     }
@@ -153,9 +151,7 @@ mod tests {
             let n = mesh.n_vertices();
             // WKS is intrinsic: the same on both, up to the eigensolver's rounding.
             let f = wks(&d.evals, &d.evecs, n, &WksParams::default()).unwrap();
-            let w =
-                orientation_descriptors(&d.evecs, 40, &d.mass, &d.grad_x, &d.grad_y, &f, 128, &p)
-                    .unwrap();
+            let w = orientation_descriptors(&d, &f, 128, &p).unwrap();
             fields.push(w);
         }
         let scale = fields[0].iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -176,9 +172,6 @@ mod tests {
         let n = m.n_vertices();
         let f = vec![1.0; n * 3];
         let p = OrientationParams::default(); // k_smooth 30 > 20 eigenpairs
-        assert!(
-            orientation_descriptors(&d.evecs, 20, &d.mass, &d.grad_x, &d.grad_y, &f, 3, &p)
-                .is_err()
-        );
+        assert!(orientation_descriptors(&d, &f, 3, &p).is_err());
     }
 }
