@@ -493,7 +493,31 @@ fn every_match_reports_its_health() {
         "--save-init",
         s(&init),
     ]));
+    // The default run sends such a broken map through the orientation repair and says
+    // what it did.
     let (h, err) = match_report(&d, (&b, &a), Some(&init), "random");
+    let r = &h["repair"];
+    assert!(r["mirrored_before"].as_f64().is_some(), "{h}");
+    assert!(r["rounds"].as_u64().is_some(), "{h}");
+    assert!(err.contains("repaired: mirrored"), "{err}");
+    // The raw map (`--no-repair`) is flagged, with one warning line per figure.
+    let raw = d.join("raw.txt");
+    let o = duofm(&[
+        "match",
+        s(&b),
+        s(&a),
+        "--out",
+        s(&raw),
+        "--json",
+        "--model",
+        s(&init),
+        "--no-repair",
+    ]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let h = &out["health"];
+    assert!(h["repair"].is_null(), "{out}");
     assert_eq!(h["ok"], false, "{h}");
     let w = h["warnings"].as_array().unwrap();
     assert!(!w.is_empty());
@@ -503,6 +527,62 @@ fn every_match_reports_its_health() {
             "{err}"
         );
     }
+}
+
+/// `duofm match --adapt N`: N steps, progress and per-step time on stderr, the steps in the
+/// JSON, and the same map again for the same seed (another seed gives other weights).
+#[test]
+fn adaptation_is_reproducible_and_reported() {
+    let d = dir("adapt");
+    let sd = shapes(&d);
+    let (a, b) = (sd.join("a.off"), sd.join("b.off"));
+    let run = |name: &str, seed: &str| {
+        let map = d.join(format!("{name}.txt"));
+        let o = duofm(&[
+            "match",
+            s(&b),
+            s(&a),
+            "--out",
+            s(&map),
+            "--json",
+            "--adapt",
+            "3",
+            "--adapt-seed",
+            seed,
+        ]);
+        ok(&o);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(err.contains("adapting 3/3"), "{err}");
+        assert!(err.contains("a step, with the Q term"), "{err}");
+        let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let ad = &out["adapt"];
+        assert_eq!(ad["steps"], 3, "{out}");
+        assert_eq!(ad["with_q"], true, "{out}");
+        for k in ["loss_before", "loss_after", "seconds_per_step"] {
+            assert!(ad[k].as_f64().is_some_and(f64::is_finite), "{k}: {out}");
+        }
+        (
+            std::fs::read(&map).unwrap(),
+            ad["loss_after"].as_f64().unwrap(),
+        )
+    };
+    let (m1, l1) = run("one", "5");
+    let (m2, l2) = run("two", "5");
+    assert_eq!((&m1, l1), (&m2, l2), "the same seed gave another result");
+    let (_, l3) = run("three", "6");
+    assert_ne!(l1, l3, "another seed gave the same weights");
+    // Without --adapt there is no adaptation object.
+    let o = duofm(&[
+        "match",
+        s(&b),
+        s(&a),
+        "--out",
+        s(&d.join("p.txt")),
+        "--json",
+    ]);
+    ok(&o);
+    let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(out["adapt"].is_null(), "{out}");
 }
 
 #[test]
