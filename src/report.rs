@@ -93,6 +93,10 @@ impl Report {
             100.0 * h.jumps,
             self.loss_c
         ) + &match self.repair {
+            Some(r) if !r.applied => {
+                "; repair tried, the network's map kept (no repair lowered its mirrored share)"
+                    .to_string()
+            }
             Some(r) => format!(
                 "; repaired: mirrored {:.1} % → {:.1} % ({} round{} through the target's symmetry, ZoomOut)",
                 100.0 * r.mirrored_before,
@@ -131,7 +135,8 @@ impl Report {
             warnings.join(","),
             match self.repair {
                 Some(r) => format!(
-                    "{{\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{}}}",
+                    "{{\"applied\":{},\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{}}}",
+                    r.applied,
                     num(r.mirrored_before),
                     num(r.mirrored_after),
                     r.rounds,

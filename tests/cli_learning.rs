@@ -499,7 +499,8 @@ fn every_match_reports_its_health() {
     let r = &h["repair"];
     assert!(r["mirrored_before"].as_f64().is_some(), "{h}");
     assert!(r["rounds"].as_u64().is_some(), "{h}");
-    assert!(err.contains("repaired: mirrored"), "{err}");
+    assert!(r["applied"].as_bool().is_some(), "{h}");
+    assert!(err.contains("repair"), "{err}");
     // The raw map (`--no-repair`) is flagged, with one warning line per figure.
     let raw = d.join("raw.txt");
     let o = duofm(&[

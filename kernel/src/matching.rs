@@ -15,8 +15,9 @@
 //! the map is refined by ZoomOut, then up to [`REPAIR_ROUNDS`] times the part whose images
 //! are reversed is sent back through the target's intrinsic symmetry
 //! (`correspondence::self_symmetry`, `correspondence::orientation_repair`) and refined
-//! again; a round is kept only when it lowers the mirrored share. A map that looks healthy
-//! is returned as the network gives it.
+//! again; a round is kept only when it lowers the mirrored share, and the repaired map
+//! replaces the network's only when its mirrored share is smaller. A map that looks
+//! healthy is returned as the network gives it.
 
 use crate::correspondence::{
     low_pass, map_from_fmap, map_health, repair_with_symmetry, self_symmetry, vertex_orientation,
@@ -76,6 +77,10 @@ pub struct Repair {
     pub rounds: usize,
     /// Source vertices sent through the symmetry in the kept rounds.
     pub flipped: usize,
+    /// Whether the map returned is the repaired one: a repair that does not end with a
+    /// smaller mirrored share than the network's map is dropped, and the network's map
+    /// returned as it was.
+    pub applied: bool,
 }
 
 /// The map layer's settings for matching: the defaults without the complex basis.
@@ -239,10 +244,11 @@ fn refine_zoomout(
 fn repair_map(
     a: &Prepared,
     b: &Prepared,
-    mut t: Vec<usize>,
+    raw: Vec<usize>,
     h: MapHealth,
     zoomed: bool,
 ) -> Result<(Vec<usize>, Repair)> {
+    let mut t = raw.clone();
     if !zoomed {
         refine_zoomout(a, b, &mut t, REPAIR_ZOOMOUT)?;
     }
@@ -252,6 +258,7 @@ fn repair_map(
         mirrored_after: cur.mirrored,
         rounds: 0,
         flipped: 0,
+        applied: true,
     };
     let sym = self_symmetry(
         &b.data,
@@ -283,6 +290,11 @@ fn repair_map(
         rep.rounds += 1;
         rep.flipped += flipped;
         rep.mirrored_after = cur.mirrored;
+    }
+    if cur.mirrored >= h.mirrored {
+        rep.applied = false;
+        rep.mirrored_after = h.mirrored;
+        return Ok((raw, rep));
     }
     Ok((t, rep))
 }
