@@ -386,11 +386,16 @@ function showHealth(result, json) {
   const pct = (x) => `${(100 * x).toFixed(1)} %`;
   const figures = `orientation kept ${pct(h.orientation_kept)}, mirrored ${pct(h.mirrored)}, ` +
     `coverage ${pct(h.coverage)}, torn edges ${pct(h.jumps)}`;
+  // What the orientation repair did to a map that looked broken (null: it did not run).
+  const r = h.repair;
+  const repaired = !r ? '' : r.applied
+    ? ` The network's map looked mirrored on ${pct(r.mirrored_before)} of the surface; it was repaired through the target's symmetry.`
+    : ' The network\'s map looked broken; the orientation repair did not improve it, so it is shown as it was.';
   if (h.ok) {
-    el.textContent = `Map health (no ground truth needed): ${figures}. Nothing looks wrong.`;
+    el.textContent = `Map health (no ground truth needed): ${figures}. Nothing looks wrong.${repaired}`;
   } else {
     el.classList.add('warn');
-    el.textContent = `Warning: ${h.warnings.join('; ')}. (${figures}.) Try fine-tuning on this pair below.`;
+    el.textContent = `Warning: ${h.warnings.join('; ')}. (${figures}.)${repaired} Try fine-tuning on this pair below.`;
   }
 }
 

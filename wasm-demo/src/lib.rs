@@ -417,11 +417,18 @@ pub fn match_shapes(
     refine: bool,
 ) -> Result<MatchResult, JsError> {
     let (pa, pb) = (a.prepared()?, b.prepared()?);
-    let (tc, fmap) =
-        pipeline::vertex_map_and_fmap(pa, pb, model.net.config.c_out, refine).map_err(js_err)?;
+    // ZoomOut when `refine`; the orientation repair of a broken map, as `duofm match`.
+    let r = duofm_kernel::matching::Refinement {
+        zoomout: refine,
+        ..Default::default()
+    };
+    let (tc, fmap, repair) =
+        duofm_kernel::matching::vertex_map_refined(pa, pb, model.net.config.c_out, r)
+            .map_err(js_err)?;
     // The same health report as `duofm match` writes beside its map.
     let health = report::Report::new(&pa.data, &pb.data, &tc, &fmap)
         .map_err(js_err)?
+        .with_repair(repair)
         .to_json();
     // Back to every vertex of both cleaned meshes (as `duofm match`).
     let t12 = multires::lift(
