@@ -177,17 +177,8 @@ enum Command {
         /// symmetry and refined by ZoomOut).
         #[arg(long)]
         no_repair: bool,
-        /// Adapt the network to this pair first: this many Adam steps of the unsupervised
-        /// loss (both directions in turn, from the shipped or given weights; about 0.6 s a
-        /// step for a 5 000-vertex pair on two cores).
-        #[arg(long, default_value_t = 0)]
-        adapt: usize,
-        /// Learning rate of the adaptation.
-        #[arg(long, default_value_t = duofm::adapt::ADAPT_LR)]
-        adapt_lr: f64,
-        /// Seed of the adaptation's dropout masks.
-        #[arg(long, default_value_t = duofm::adapt::ADAPT_SEED)]
-        adapt_seed: u64,
+        #[command(flatten)]
+        adapt: AdaptArgs,
         /// Print the result and the map's health report as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -219,17 +210,8 @@ enum Command {
         /// Score the network's maps as they are (no orientation repair of broken maps).
         #[arg(long)]
         no_repair: bool,
-        /// Adapt the network to each pair first: this many Adam steps of the unsupervised
-        /// loss (both directions in turn, from the shipped or given weights; about 0.6 s a
-        /// step for a 5 000-vertex pair on two cores).
-        #[arg(long, default_value_t = 0)]
-        adapt: usize,
-        /// Learning rate of the adaptation.
-        #[arg(long, default_value_t = duofm::adapt::ADAPT_LR)]
-        adapt_lr: f64,
-        /// Seed of the adaptation's dropout masks.
-        #[arg(long, default_value_t = duofm::adapt::ADAPT_SEED)]
-        adapt_seed: u64,
+        #[command(flatten)]
+        adapt: AdaptArgs,
         /// Cache folder for the precomputations (default: $XDG_CACHE_HOME/duofm, else
         /// ~/.cache/duofm; the shapes folder is never written).
         #[arg(long)]
@@ -283,14 +265,32 @@ fn refinement(zoomout: bool, no_repair: bool) -> duofm_kernel::matching::Refinem
     }
 }
 
-/// The adaptation of `--adapt N` (`None` for 0 steps).
-fn adapt_options(steps: usize, lr: f64, seed: u64) -> Option<duofm::adapt::AdaptOptions> {
-    (steps > 0).then_some(duofm::adapt::AdaptOptions {
-        steps,
-        lr,
-        seed,
-        use_q: true,
-    })
+/// The per-pair adaptation options of `match` and `eval`.
+#[derive(clap::Args, Debug)]
+struct AdaptArgs {
+    /// Adapt the network to the pair first: this many Adam steps of the unsupervised loss
+    /// (both directions in turn, from the shipped or given weights; about 0.3 s a step for
+    /// a 5 000-vertex pair on two cores).
+    #[arg(long, default_value_t = 0)]
+    adapt: usize,
+    /// Learning rate of the adaptation.
+    #[arg(long, default_value_t = duofm::adapt::ADAPT_LR)]
+    adapt_lr: f64,
+    /// Seed of the adaptation's dropout masks.
+    #[arg(long, default_value_t = duofm::adapt::ADAPT_SEED)]
+    adapt_seed: u64,
+}
+
+impl AdaptArgs {
+    /// The adaptation asked for (`None` for 0 steps).
+    fn options(&self) -> Option<duofm::adapt::AdaptOptions> {
+        (self.adapt > 0).then_some(duofm::adapt::AdaptOptions {
+            steps: self.adapt,
+            lr: self.adapt_lr,
+            seed: self.adapt_seed,
+            use_q: true,
+        })
+    }
 }
 
 fn main() -> ExitCode {
@@ -341,8 +341,6 @@ fn main() -> ExitCode {
             zoomout,
             no_repair,
             adapt,
-            adapt_lr,
-            adapt_seed,
             json,
             working_vertices,
         } => cmd::match_meshes(
@@ -353,7 +351,7 @@ fn main() -> ExitCode {
                 model: model.as_deref(),
                 color_out: color_out.as_deref(),
                 refine: refinement(zoomout, no_repair),
-                adapt: adapt_options(adapt, adapt_lr, adapt_seed),
+                adapt: adapt.options(),
                 json,
                 working: working_vertices,
             },
@@ -367,8 +365,6 @@ fn main() -> ExitCode {
             zoomout,
             no_repair,
             adapt,
-            adapt_lr,
-            adapt_seed,
             cache,
         } => cmd::eval(cmd::EvalArgs {
             shapes,
@@ -377,7 +373,7 @@ fn main() -> ExitCode {
             model,
             json,
             refine: refinement(zoomout, no_repair),
-            adapt: adapt_options(adapt, adapt_lr, adapt_seed),
+            adapt: adapt.options(),
             cache,
         }),
         Command::Cache { cache, clear } => cmd::cache(cache.as_deref(), clear),

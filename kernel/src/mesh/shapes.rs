@@ -81,18 +81,16 @@ pub fn icosphere(level: u32) -> TriMesh {
     TriMesh::new(v, f).expect("icosphere is valid by construction")
 }
 
-/// The bundled default shape: an asymmetric bumpy ellipsoid (see the module docs).
-pub fn demo_blob(level: u32) -> TriMesh {
+/// A Gaussian bump on the unit sphere: centre direction, width, height (radial).
+type Bump = ([f64; 3], f64, f64);
+
+/// The icosphere at `level` with radial Gaussian `bumps`, scaled to semi-axes
+/// `(1, 0.6, 0.4)`.
+fn bumpy_ellipsoid(level: u32, bumps: &[Bump]) -> TriMesh {
     let (mut v, f) = icosphere(level).into_parts();
-    let bumps: [([f64; 3], f64, f64); 4] = [
-        ([0.8, 0.5, 0.33], 0.35, 0.25),
-        ([-0.6, -0.3, 0.75], 0.30, 0.18),
-        ([0.1, -0.9, -0.4], 0.25, 0.22),
-        ([-0.7, 0.7, -0.1], 0.40, -0.12),
-    ];
     for p in &mut v {
         let mut r = 1.0;
-        for (c, width, height) in &bumps {
+        for (c, width, height) in bumps {
             let n = libm::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
             let d = [p[0] - c[0] / n, p[1] - c[1] / n, p[2] - c[2] / n];
             let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
@@ -100,7 +98,20 @@ pub fn demo_blob(level: u32) -> TriMesh {
         }
         *p = [p[0] * r, 0.6 * p[1] * r, 0.4 * p[2] * r];
     }
-    TriMesh::new(v, f).expect("demo blob is valid by construction")
+    TriMesh::new(v, f).expect("bumpy ellipsoid is valid by construction")
+}
+
+/// The bundled default shape: an asymmetric bumpy ellipsoid (see the module docs).
+pub fn demo_blob(level: u32) -> TriMesh {
+    bumpy_ellipsoid(
+        level,
+        &[
+            ([0.8, 0.5, 0.33], 0.35, 0.25),
+            ([-0.6, -0.3, 0.75], 0.30, 0.18),
+            ([0.1, -0.9, -0.4], 0.25, 0.22),
+            ([-0.7, 0.7, -0.1], 0.40, -0.12),
+        ],
+    )
 }
 
 /// A bumpy ellipsoid whose only symmetry is the reflection `x → −x`: the icosphere (whose
@@ -108,23 +119,14 @@ pub fn demo_blob(level: u32) -> TriMesh {
 /// mirrored bumps and one on the plane `x = 0`. For tests of orientation-aware code: it
 /// has a left and a right that only the orientation tells apart.
 pub fn symmetric_blob(level: u32) -> TriMesh {
-    let (mut v, f) = icosphere(level).into_parts();
-    let bumps: [([f64; 3], f64, f64); 3] = [
-        ([0.6, 0.5, 0.4], 0.35, 0.3),
-        ([-0.6, 0.5, 0.4], 0.35, 0.3),
-        ([0.0, -0.8, 0.5], 0.3, 0.25),
-    ];
-    for p in &mut v {
-        let mut r = 1.0;
-        for (c, width, height) in &bumps {
-            let n = libm::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-            let d = [p[0] - c[0] / n, p[1] - c[1] / n, p[2] - c[2] / n];
-            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            r += height * libm::exp(-d2 / (width * width));
-        }
-        *p = [p[0] * r, 0.6 * p[1] * r, 0.4 * p[2] * r];
-    }
-    TriMesh::new(v, f).expect("symmetric blob is valid by construction")
+    bumpy_ellipsoid(
+        level,
+        &[
+            ([0.6, 0.5, 0.4], 0.35, 0.3),
+            ([-0.6, 0.5, 0.4], 0.35, 0.3),
+            ([0.0, -0.8, 0.5], 0.3, 0.25),
+        ],
+    )
 }
 
 /// For each vertex of a mesh symmetric under `x → −x` (as [`symmetric_blob`]), the vertex at
