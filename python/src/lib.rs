@@ -12,7 +12,9 @@
 //! `duofm::matcher` (the pair of `duofm match`).
 
 use duofm::load::{from_arrays, Loaded};
-use duofm::matcher::{file_to_clean, match_sides, prepare_pair, Side};
+use duofm::adapt::{adapt_pair, AdaptOptions};
+use duofm::matcher::{file_to_clean, match_sides_with, prepare_pair, Side};
+use duofm_kernel::matching::Refinement;
 use duofm::multires::WORKING_VERTICES;
 use duofm_kernel::io::{read_mesh as kernel_read_mesh, MeshFormat, ReadLimits};
 use duofm_kernel::nn::DiffusionNet;
@@ -214,7 +216,8 @@ impl Model {
 /// A (as given), the health report as JSON, and the working resolutions.
 #[pyfunction]
 #[pyo3(signature = (model, a_vertices, a_faces, b_vertices, b_faces, zoomout = false,
-                    working_vertices = WORKING_VERTICES, names = ("A".to_string(), "B".to_string())))]
+                    working_vertices = WORKING_VERTICES, names = ("A".to_string(), "B".to_string()),
+                    repair = true, adapt = (0, duofm::adapt::ADAPT_LR, duofm::adapt::ADAPT_SEED)))]
 #[allow(clippy::too_many_arguments)]
 fn match_pair<'py>(
     py: Python<'py>,
@@ -226,18 +229,30 @@ fn match_pair<'py>(
     zoomout: bool,
     working_vertices: usize,
     names: (String, String),
+    repair: bool,
+    adapt: (usize, f64, u64),
 ) -> PyResult<(Bound<'py, PyBytes>, String, (usize, usize))> {
     let net = &model.net;
     let (map, health, working) = py
         .detach(|| {
-            let ((sa, _), (sb, _)) = prepare_pair(
+            let ((mut sa, _), (mut sb, _)) = prepare_pair(
                 || mesh_from_bytes(a_vertices, a_faces, &names.0, true),
                 || mesh_from_bytes(b_vertices, b_faces, &names.1, true),
                 working_vertices,
                 net,
                 (&names.0, &names.1),
             )?;
-            let m = match_sides(&sa, &sb, net.config.c_out, zoomout)?;
+            if adapt.0 > 0 {
+                let o = AdaptOptions {
+                    steps: adapt.0,
+                    lr: adapt.1,
+                    seed: adapt.2,
+                    use_q: true,
+                };
+                adapt_pair(net, &mut sa.prepared, &mut sb.prepared, &o, &mut |_, _| {})?;
+            }
+            let r = Refinement { zoomout, repair };
+            let m = match_sides_with(&sa, &sb, net.config.c_out, r)?;
             let map: Vec<u8> = m
                 .file_map(&sa, &sb)
                 .iter()

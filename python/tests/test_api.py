@@ -72,6 +72,27 @@ def test_match_equals_duofm_match(demo_pair):
     assert np.array_equal(m2.map, m.map)
 
 
+def test_match_options_reach_the_pipeline(demo_pair, duofm_bin, tmp_path):
+    import subprocess
+
+    a, b, _ = demo_pair
+    # The same adaptation as `duofm match --adapt 2`: the same map.
+    out = tmp_path / "m.txt"
+    subprocess.run(
+        [str(duofm_bin), "match", str(a), str(b), "--out", str(out), "--adapt", "2"],
+        check=True,
+        capture_output=True,
+    )
+    cli = np.loadtxt(out, dtype=np.int64)
+    m = duofm.match(a, b, adapt=2)
+    assert np.array_equal(m.map.astype(np.int64), cli)
+    # The default pair's map looks healthy: the repair does not run, with or without it.
+    assert m.health["repair"] is None
+    raw = duofm.match(a, b, repair=False)
+    assert raw.health["repair"] is None
+    assert np.array_equal(raw.map, duofm.match(a, b).map)
+
+
 def test_features_one_row_per_vertex(demo_pair):
     model = duofm.Model.load()
     assert model.channels == (128, 128)

@@ -268,18 +268,34 @@ def match(
     model: Optional[Model] = None,
     zoomout: bool = False,
     working_vertices: int = WORKING_VERTICES,
+    repair: bool = True,
+    adapt: int = 0,
+    adapt_lr: float = 1e-4,
+    adapt_seed: int = 0xD00F,
 ) -> Match:
     """Matches mesh ``a`` to mesh ``b`` as ``duofm match`` does.
 
     ``a`` and ``b`` are file paths or ``(vertices, faces)`` pairs; ``model`` defaults to the
     shipped model; ``zoomout`` refines the map with ZoomOut; meshes with more than ten times
     ``working_vertices`` are simplified, matched and the map lifted back (0: never).
+    ``repair=False`` hands over the network's map even when its health report looks broken
+    (``--no-repair``); ``adapt`` steps of per-pair adaptation run first (``--adapt``, with
+    ``adapt_lr`` and ``adapt_seed``). ``health["repair"]`` says what the repair did.
     """
     va, fa, na = _as_mesh(a, "A")
     vb, fb, nb = _as_mesh(b, "B")
     m = model if model is not None else _shipped()
     mb, health, working = _duofm.match_pair(
-        m._native, va, fa, vb, fb, bool(zoomout), int(working_vertices), (na, nb)
+        m._native,
+        va,
+        fa,
+        vb,
+        fb,
+        bool(zoomout),
+        int(working_vertices),
+        (na, nb),
+        bool(repair),
+        (int(adapt), float(adapt_lr), int(adapt_seed)),
     )
     h = json.loads(health)
     return Match(

@@ -38,5 +38,8 @@ def match_pair(
     zoomout: bool = False,
     working_vertices: int = ...,
     names: Tuple[str, str] = ("A", "B"),
+    repair: bool = True,
+    adapt: Tuple[int, float, int] = (0, 1e-4, 0xD00F),
 ) -> Tuple[bytes, str, Tuple[int, int]]:
-    """``(uint32 map, health JSON, (working vertices of A, of B))``."""
+    """``(uint32 map, health JSON, (working vertices of A, of B))``; ``adapt`` is
+    ``(steps, learning rate, seed)``."""
