@@ -13,22 +13,35 @@
 //! Ovsjanikov, Sun & Guibas 2008 (symmetries act on the Laplacian eigenfunctions as signs)
 //! with the sign pattern found by a least-squares solve instead of a search.
 //!
+//! The solve's outcome depends on how much the WKS channels are smoothed before their
+//! gradients are taken (on a posed shape, the symmetry is only approximately an isometry and
+//! one smoothing may land on a partly wrong map where another does not), so the map is
+//! computed for several smoothings and the one that best looks like a reflection is kept:
+//! the largest `mirrored − 10·jumps` of its own health report (`correspondence::health`; a
+//! reflection reverses every triangle and tears nothing).
+//!
 //! A shape without such a symmetry still gets a map: the caller decides whether to trust
 //! it (the orientation repair keeps a repaired map only when it is better).
 
 use alloc::vec::Vec;
 
-use crate::correspondence::{map_from_fmap, zoomout};
+use crate::correspondence::{map_from_fmap, map_health, zoomout};
 use crate::descriptors::{orientation_descriptors, wks, OrientationParams, WksParams};
 use crate::error::{Error, Result};
 use crate::fmap::{pair_loss, FmapParams, PairShape};
 use crate::io::shape_npz::ShapeData;
 
+/// Weight of the torn edges against the reversed triangles when the candidates are compared.
+pub const JUMPS_WEIGHT: f64 = 10.0;
+
 /// Settings of [`self_symmetry`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SymmetryParams {
-    /// The orientation fields (pairs of WKS channels, their smoothing and weight).
+    /// The orientation fields (pairs of WKS channels and their weight; `k_smooth` is
+    /// overridden by each of `smoothings`).
     pub orientation: OrientationParams,
+    /// The smoothings tried (eigenfunctions the WKS channels are projected on).
+    pub smoothings: [usize; 3],
     /// ZoomOut's final size (from the solve's `k`); at most the spectrum's.
     pub k_zoomout: usize,
     /// ZoomOut's step.
@@ -43,6 +56,7 @@ impl Default for SymmetryParams {
                 shift: 16,
                 weight: 1.0,
             },
+            smoothings: [20, 30, 50],
             k_zoomout: 100,
             zoomout_step: 10,
         }
@@ -67,7 +81,36 @@ pub fn self_symmetry(
     }
     let f = wks(&data.evals, &data.evecs, n, &WksParams::default())?;
     let d = f.len() / n.max(1);
-    let w = orientation_descriptors(data, &f, d, &p.orientation)?;
+    let mut best: Option<(f64, Vec<usize>)> = None;
+    for &k_smooth in &p.smoothings {
+        let o = OrientationParams {
+            k_smooth: k_smooth.min(ld),
+            ..p.orientation
+        };
+        let s = candidate(data, pair, fm, p, &f, d, &o)?;
+        let h = map_health(&data.vertices, &data.faces, &data.vertices, &data.faces, &s)?;
+        let score = h.mirrored - JUMPS_WEIGHT * h.jumps;
+        if best.as_ref().is_none_or(|b| score > b.0) {
+            best = Some((score, s));
+        }
+    }
+    best.map(|b| b.1).ok_or(Error::InvalidParameter {
+        what: "self-symmetry: no smoothing to try",
+    })
+}
+
+/// The symmetry for one smoothing of the orientation fields.
+fn candidate(
+    data: &ShapeData,
+    pair: &PairShape,
+    fm: &FmapParams,
+    p: &SymmetryParams,
+    f: &[f64],
+    d: usize,
+    o: &OrientationParams,
+) -> Result<Vec<usize>> {
+    let (n, ld) = (data.n(), data.evals.len());
+    let w = orientation_descriptors(data, f, d, o)?;
     let mut plus = Vec::with_capacity(2 * n * d);
     let mut minus = Vec::with_capacity(2 * n * d);
     for (fr, wr) in f.chunks_exact(d).zip(w.chunks_exact(d)) {
