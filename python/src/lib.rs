@@ -11,12 +11,12 @@
 //! `duofm::archive` (the `.npz` of `duofm operators` / `duofm spectrum`), and
 //! `duofm::matcher` (the pair of `duofm match`).
 
-use duofm::load::{from_arrays, Loaded};
 use duofm::adapt::{adapt_pair, AdaptOptions};
+use duofm::load::{from_arrays, Loaded};
 use duofm::matcher::{file_to_clean, match_sides_with, prepare_pair, Side};
-use duofm_kernel::matching::Refinement;
 use duofm::multires::WORKING_VERTICES;
 use duofm_kernel::io::{read_mesh as kernel_read_mesh, MeshFormat, ReadLimits};
+use duofm_kernel::matching::Refinement;
 use duofm_kernel::nn::DiffusionNet;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
