@@ -96,6 +96,40 @@ impl MapHealth {
     }
 }
 
+/// Area-weighted vertex normals of a mesh: at each vertex the sum of its incident faces'
+/// `(p_j − p_i) × (p_k − p_i)` (face indices must be in range).
+pub(crate) fn vertex_normals(v: &[[f64; 3]], f: &[[usize; 3]]) -> Vec<[f64; 3]> {
+    let mut normal = vec![[0.0f64; 3]; v.len()];
+    for face in f {
+        let p = face.map(|i| v[i]);
+        let nf = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        for &i in face {
+            for (x, y) in normal[i].iter_mut().zip(nf) {
+                *x += y;
+            }
+        }
+    }
+    normal
+}
+
+/// The orientation of a source triangle's image `t` (three target vertices at `q`) against
+/// the target's vertex normals: `1` kept, `−1` reversed, `0` collapsed (two images coincide,
+/// or the image is degenerate or orthogonal to the surface).
+pub(crate) fn image_orientation(t: [usize; 3], q: [[f64; 3]; 3], normal: &[[f64; 3]]) -> f64 {
+    let n = cross(sub(q[1], q[0]), sub(q[2], q[0]));
+    let s = dot(
+        n,
+        [0, 1, 2].map(|c| normal[t[0]][c] + normal[t[1]][c] + normal[t[2]][c]),
+    );
+    if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || s == 0.0 || !s.is_finite() {
+        0.0
+    } else if s > 0.0 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
 fn norm(a: [f64; 3]) -> f64 {
     libm::sqrt(dot(a, a))
 }
@@ -136,7 +170,7 @@ pub fn map_health(
         });
     }
     // Target normals and vertex areas.
-    let mut normal = vec![[0.0f64; 3]; n2];
+    let normal = vertex_normals(v2, f2);
     let mut area2 = vec![0.0f64; n2];
     let mut elen2 = 0.0f64;
     for f in f2 {
@@ -144,9 +178,6 @@ pub fn map_health(
         let nf = cross(sub(p[1], p[0]), sub(p[2], p[0]));
         let a = 0.5 * norm(nf);
         for (c, &i) in f.iter().enumerate() {
-            for (x, y) in normal[i].iter_mut().zip(nf) {
-                *x += y;
-            }
             area2[i] += a / 3.0;
             elen2 += norm(sub(p[(c + 1) % 3], p[c]));
         }
@@ -181,17 +212,10 @@ pub fn map_health(
         let a = 0.5 * norm(cross(sub(p[1], p[0]), sub(p[2], p[0])));
         let t = f.map(|i| t12[i]);
         let q = t.map(|j| v2[j]);
-        let n = cross(sub(q[1], q[0]), sub(q[2], q[0]));
-        let s = dot(
-            n,
-            [0, 1, 2].map(|c| normal[t[0]][c] + normal[t[1]][c] + normal[t[2]][c]),
-        );
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || s == 0.0 || !s.is_finite() {
-            collapsed += a;
-        } else if s > 0.0 {
-            kept += a;
-        } else {
-            reversed += a;
+        match image_orientation(t, q, &normal) {
+            s if s > 0.0 => kept += a,
+            s if s < 0.0 => reversed += a,
+            _ => collapsed += a,
         }
         // Each interior edge is seen from both sides: the median and the share are
         // unaffected by counting every edge twice (boundary edges once).

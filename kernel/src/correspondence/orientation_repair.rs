@@ -13,6 +13,7 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
+use crate::correspondence::health::{image_orientation, vertex_normals};
 use crate::error::{Error, Result};
 use crate::mesh::tri_mesh_ops::{cross, dot, sub};
 
@@ -36,16 +37,7 @@ pub fn vertex_orientation(
             what: "vertex orientation: a map or face index out of range",
         });
     }
-    let mut normal = vec![[0.0f64; 3]; n2];
-    for f in f2 {
-        let p = f.map(|i| v2[i]);
-        let nf = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-        for &i in f {
-            for (x, y) in normal[i].iter_mut().zip(nf) {
-                *x += y;
-            }
-        }
-    }
+    let normal = vertex_normals(v2, f2);
     let mut sum = vec![0.0f64; n1];
     let mut area = vec![0.0f64; n1];
     for f in f1 {
@@ -55,16 +47,7 @@ pub fn vertex_orientation(
             cross(sub(p[1], p[0]), sub(p[2], p[0])),
         ));
         let t = f.map(|i| t12[i]);
-        let q = t.map(|j| v2[j]);
-        let s = dot(
-            cross(sub(q[1], q[0]), sub(q[2], q[0])),
-            [0, 1, 2].map(|c| normal[t[0]][c] + normal[t[1]][c] + normal[t[2]][c]),
-        );
-        let sign = if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !s.is_finite() {
-            0.0
-        } else {
-            libm::copysign(1.0, s) * (s != 0.0) as u8 as f64
-        };
+        let sign = image_orientation(t, t.map(|j| v2[j]), &normal);
         for &i in f {
             sum[i] += sign * a;
             area[i] += a;
