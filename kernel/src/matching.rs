@@ -17,7 +17,7 @@
 //! (`correspondence::self_symmetry`, `correspondence::orientation_repair`) and refined
 //! again; a round is kept only when it lowers the mirrored share, and the repaired map
 //! replaces the network's only when its mirrored share is smaller. A map that looks
-//! healthy is returned as the network gives it.
+//! healthy, or a pair above [`REPAIR_MAX_VERTICES`], is returned as the network gives it.
 
 use crate::correspondence::{
     low_pass, map_from_fmap, map_health, repair_with_symmetry, self_symmetry, vertex_orientation,
@@ -41,6 +41,11 @@ pub const REPAIR_ROUNDS: usize = 2;
 /// ZoomOut settings inside the repair `(k_init, k_final, step)`: [`ZOOMOUT`]'s sizes in
 /// coarser steps (a third of the nearest-neighbour searches).
 pub const REPAIR_ZOOMOUT: (usize, usize, usize) = (30, 100, 10);
+
+/// The repair runs only when both working meshes have at most this many vertices: its
+/// ZoomOut searches all target vertices for every source vertex (quadratic), which takes
+/// seconds at 5 000 vertices and minutes at 50 000. Larger pairs get the network's map.
+pub const REPAIR_MAX_VERTICES: usize = 10_000;
 
 /// Eigenfunctions the per-vertex orientation is smoothed on before the mirrored part is
 /// chosen (`correspondence::orientation_repair`).
@@ -195,7 +200,7 @@ pub fn vertex_map_refined(
 ) -> Result<(Vec<usize>, PairOutput, Option<Repair>)> {
     let (mut t, o) = network_map(a, b, d, r.zoomout)?;
     let mut repair = None;
-    if r.repair {
+    if r.repair && a.data.n().max(b.data.n()) <= REPAIR_MAX_VERTICES {
         let h = health(a, b, &t)?;
         if h.looks_broken(a.data.n(), b.data.n()) {
             let (t2, rep) = repair_map(a, b, t, h, r.zoomout)?;
