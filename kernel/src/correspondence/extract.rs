@@ -172,23 +172,22 @@ pub fn zoomout(
                 }
             }
         }
-        // Queries Φ1[x, :k], points Φ2[:, :k] C21ᵀ.
-        let mut q = vec![0.0f32; n1 * k];
+        // Queries Φ1[x, :k], points Φ2[:, :k] C21ᵀ, searched exactly in f64 (the same
+        // map on every platform, whatever its SIMD products).
+        let mut q = vec![0.0f64; n1 * k];
         for x in 0..n1 {
-            for a in 0..k {
-                q[x * k + a] = phi1[x * ld1 + a] as f32;
-            }
+            q[x * k..(x + 1) * k].copy_from_slice(&phi1[x * ld1..x * ld1 + k]);
         }
-        let mut pts = vec![0.0f32; n2 * k];
+        let mut pts = vec![0.0f64; n2 * k];
         for j in 0..n2 {
             let r2 = &phi2[j * ld2..j * ld2 + k];
             for a in 0..k {
                 let row = &c21[a * k..(a + 1) * k];
-                let s: f64 = r2.iter().zip(row).map(|(&p, &c)| p * c).sum();
-                pts[j * k + a] = s as f32;
+                pts[j * k + a] = r2.iter().zip(row).map(|(&p, &c)| p * c).sum();
             }
         }
-        let t = nearest_rows(&q, &pts, k)?;
+        let mut t = vec![0usize; n1];
+        crate::correspondence::nearest_exact(&q, &pts, k, &mut t)?;
         t12.copy_from_slice(&t);
         if k == k_final {
             break;
