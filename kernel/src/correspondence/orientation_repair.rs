@@ -42,10 +42,8 @@ pub fn vertex_orientation(
     let mut area = vec![0.0f64; n1];
     for f in f1 {
         let p = f.map(|i| v1[i]);
-        let a = libm::sqrt(dot(
-            cross(sub(p[1], p[0]), sub(p[2], p[0])),
-            cross(sub(p[1], p[0]), sub(p[2], p[0])),
-        ));
+        let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        let a = libm::sqrt(dot(n, n));
         let t = f.map(|i| t12[i]);
         let sign = image_orientation(t, t.map(|j| v2[j]), &normal);
         for &i in f {
