@@ -637,3 +637,25 @@ fn large_meshes_are_simplified_matched_and_lifted_back() {
     ok(&o);
     assert!(read_map(&map).iter().enumerate().all(|(i, &j)| i == j));
 }
+
+#[test]
+fn demo_matches_its_default_pair_closely() {
+    // `duofm demo` is the first thing a newcomer runs: the shipped model, the default
+    // refinement, the bundled figure in two poses. Its printed error (×100, geodesic on the
+    // unit-area target) must stay a good match, and the files it names must exist.
+    let d = dir("demo");
+    let o = duofm(&["demo", "--out-dir", s(&d)]);
+    ok(&o);
+    let out = String::from_utf8_lossy(&o.stdout);
+    let err: f64 = out
+        .split("= ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no error in {out:?}"));
+    assert!(err <= 2.0, "duofm demo's error ×100 is {err}");
+    for f in ["demo_a.off", "demo_b.off", "map.txt", "demo_b_colored.ply"] {
+        assert!(d.join(f).exists(), "{f} missing");
+    }
+    assert_eq!(read_map(&d.join("map.txt")).len(), 2562);
+}

@@ -467,7 +467,7 @@ async function takeFileNow(role, file) {
   const zone = $(`drop-${role}`);
   if (!file) {
     files[role] = null;
-    $(`${role}-name`).textContent = role === 'source' ? 'default pair: blob' : 'default pair: bent blob';
+    $(`${role}-name`).textContent = role === 'source' ? 'default pair: figure' : 'default pair: posed figure';
     $(`${role}-info`).textContent = '';
     zone.classList.remove('bad');
     return;

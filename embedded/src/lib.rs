@@ -35,7 +35,7 @@ include!(concat!(env!("OUT_DIR"), "/config.rs"));
 pub static MODEL: &[u8] = include_bytes!("../../models/duofm-faust.safetensors");
 /// The pair's source mesh, binary PLY (see [`pair`]).
 pub static MESH_A: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/a.ply"));
-/// The pair's target mesh, binary PLY: the source bent and twisted, same connectivity.
+/// The pair's target mesh, binary PLY: the source in another pose, same connectivity.
 pub static MESH_B: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/b.ply"));
 
 /// Laplacian eigenpairs per shape, as `duofm match` computes them.

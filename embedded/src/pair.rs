@@ -1,6 +1,6 @@
 //! The example's pair, made by the project's own generator (nothing third-party): the
-//! bundled default pair of `duofm demo` (`duofm_kernel::mesh::shapes::demo_pair`, an
-//! asymmetric bumpy ellipsoid and a bent, twisted copy of it) at the icosphere level whose
+//! bundled default pair of `duofm demo` (`duofm_kernel::mesh::shapes::demo_pair`, a
+//! five-limbed figure and the same figure in another pose) at the icosphere level whose
 //! vertex count `10·4^L + 2` is the first at least the one asked for, brought down to that
 //! count by quadric edge collapse (`duofm_kernel::mesh::simplify`) when it is not exact.
 //! The copy is deformed after the simplification, so both shapes keep one connectivity and
@@ -11,14 +11,14 @@
 
 use alloc::vec::Vec;
 use duofm_kernel::io::write_ply;
-use duofm_kernel::mesh::shapes::{demo_blob, demo_deform};
+use duofm_kernel::mesh::shapes::{demo_figure, demo_pose};
 use duofm_kernel::mesh::{simplify, TriMesh};
 use duofm_kernel::{Error, Result};
 
 /// Vertices of the pair embedded by default (the bundled default pair at level 3).
 pub const DEFAULT_VERTICES: usize = 642;
 
-/// Vertex count of the icosphere (and demo blob) at `level`.
+/// Vertex count of the icosphere (and demo figure) at `level`.
 pub const fn level_vertices(level: u32) -> usize {
     10 * (1 << (2 * level)) + 2
 }
@@ -30,13 +30,13 @@ pub fn pair(n: usize) -> Result<(TriMesh, TriMesh)> {
         .ok_or(Error::InvalidParameter {
             what: "the example's pair has at most 163 842 vertices",
         })?;
-    let blob = demo_blob(level);
+    let figure = demo_figure(level);
     let a = if level_vertices(level) == n {
-        blob
+        figure
     } else {
-        simplify(&blob, n)?.mesh
+        simplify(&figure, n)?.mesh
     };
-    let moved: Vec<[f64; 3]> = a.vertices().iter().map(|&p| demo_deform(p)).collect();
+    let moved: Vec<[f64; 3]> = a.vertices().iter().map(|&p| demo_pose(p)).collect();
     let b = TriMesh::new(moved, a.faces().to_vec())?;
     Ok((a, b))
 }

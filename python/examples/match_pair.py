@@ -3,8 +3,8 @@
 
     python python/examples/match_pair.py [A.off B.off]
 
-Without arguments it matches the bundled default pair (``duofm.demo_pair()``: a blob and
-its bent copy, whose ground truth is the identity) and scores the map. It prints the
+Without arguments it matches the bundled default pair (``duofm.demo_pair()``: a figure in two
+poses, whose ground truth is the identity) and scores the map. It prints the
 health report and writes the map (one vertex of B per vertex of A) to map.txt."""
 import sys
 

@@ -113,8 +113,8 @@ fn mesh_bytes(m: &duofm_kernel::mesh::TriMesh) -> (Vec<u8>, Vec<u8>) {
 }
 
 /// The bundled default pair of `duofm demo` at an icosphere `level` (`10·4^level + 2`
-/// vertices): a bumpy asymmetric blob and its bent, twisted copy with the same
-/// connectivity (so the ground truth is the identity), each as `(vertices, faces)` bytes.
+/// vertices): a five-limbed asymmetric figure and the same figure in another pose, with the
+/// same connectivity (so the ground truth is the identity), each as `(vertices, faces)` bytes.
 #[pyfunction]
 #[pyo3(signature = (level = 4))]
 #[allow(clippy::type_complexity)]

@@ -1,6 +1,7 @@
 //! `duofm demo [--out-dir DIR] [--level 4] [--model M] [--zoomout] [--no-repair]`: the main job on the
-//! bundled default pair. Writes the project's generated pair (`demo_a.off`, the blob, and
-//! `demo_b.off`, a bent and twisted copy with the same connectivity), matches A to B with the
+//! bundled default pair. Writes the project's generated pair (`demo_a.off`, a five-limbed
+//! figure, and `demo_b.off`, the same figure with its limbs turned at their joints, same
+//! connectivity), matches A to B with the
 //! shipped model (`map.txt`, one B index per A vertex), writes B coloured by A's colours
 //! (`demo_b_colored.ply`), and scores the map against the known ground truth (the identity):
 //! mean geodesic error on the unit-area target, ×100, as the benchmarks report it.

@@ -636,9 +636,9 @@ pub fn warm_up(model: &Model) -> Result<(), JsError> {
     Ok(())
 }
 
-/// The bundled default pair as OFF bytes: `which = 0` the source (the demo blob),
-/// `1` its smooth non-rigid deformation (same connectivity: the ground truth is the
-/// identity map). See [`default_pair`].
+/// The bundled default pair as OFF bytes: `which = 0` the source (the demo figure),
+/// `1` the figure in another pose (same connectivity: the ground truth is the identity
+/// map). See [`default_pair`].
 #[wasm_bindgen]
 pub fn default_pair_off(which: u32) -> Vec<u8> {
     let (a, b) = default_pair::pair(default_pair::LEVEL);

@@ -5,8 +5,13 @@
 //! - [`demo_blob`]: an icosphere squashed to an ellipsoid (axes 1, 0.6, 0.4) and bent by
 //!   smooth bumps placed so that the shape has no mirror symmetry, the project's bundled
 //!   default mesh;
-//! - [`demo_pair`]: the blob and a bent, twisted copy (same connectivity): the bundled
-//!   default pair, whose ground-truth map is the identity;
+//! - [`demo_figure`]: an icosphere grown into an ellipsoidal body with five limbs of
+//!   different lengths, placed so that the figure has no mirror symmetry;
+//! - [`demo_pair`]: the figure and the same figure in another pose ([`demo_pose`]: each
+//!   limb turned about a hinge at its base, as a joint bends), with the same connectivity:
+//!   the bundled default pair, whose ground-truth map is the identity. Away from the
+//!   joints the pose is a rigid motion of each limb, so the pair is nearly isometric, the
+//!   deformation the method is built for;
 //! - [`grid`]: a flat `nx × ny` grid of the unit square, split into triangles.
 
 use super::TriMesh;
@@ -144,28 +149,138 @@ pub fn mirror_vertices(mesh: &TriMesh) -> Vec<usize> {
         .collect()
 }
 
-/// Curvature of the default pair's bend (1 / radius, in the blob's units; long axis ≈ ±1.3).
-pub const DEMO_BEND: f64 = 0.6;
-/// Twist of the default pair about its long axis, radians per unit length.
-pub const DEMO_TWIST: f64 = 0.5;
-
-/// The smooth non-rigid deformation that makes the second shape of the default pair:
-/// a twist about the `x` axis, then a bend of the `x` axis into an arc in the `x`–`y`
-/// plane (libm throughout, so the bits are the same natively and in WebAssembly).
-pub fn demo_deform(p: [f64; 3]) -> [f64; 3] {
-    let [x, y, z] = p;
-    let (s, c) = (libm::sin(DEMO_TWIST * x), libm::cos(DEMO_TWIST * x));
-    let (y, z) = (c * y - s * z, s * y + c * z);
-    let r = 1.0 / DEMO_BEND;
-    let (s, c) = (libm::sin(DEMO_BEND * x), libm::cos(DEMO_BEND * x));
-    [(r - y) * s, r - (r - y) * c, z]
+/// A limb of [`demo_figure`]: a radial Gaussian spike of the unit sphere.
+struct Limb {
+    /// Direction of the limb on the unit sphere (normalised when used).
+    dir: [f64; 3],
+    /// Height of the spike (radial, in sphere radii).
+    length: f64,
+    /// Width of the spike (Euclidean distance on the unit sphere).
+    width: f64,
+    /// Hinge axis of [`demo_pose`] (its component along `dir` is removed when used).
+    hinge: [f64; 3],
+    /// Angle [`demo_pose`] turns the limb by, radians.
+    angle: f64,
 }
 
-/// The bundled default pair: the demo blob and its [`demo_deform`]ation. Both share
+/// The five limbs of the default figure.
+const LIMBS: [Limb; 5] = [
+    Limb {
+        dir: [1.0, 0.1, 0.2],
+        length: 1.4,
+        width: 0.33,
+        hinge: [0.0, 0.0, 1.0],
+        angle: 1.08,
+    },
+    Limb {
+        dir: [-0.9, 0.2, -0.3],
+        length: 1.1,
+        width: 0.33,
+        hinge: [0.0, 1.0, 0.0],
+        angle: -0.84,
+    },
+    Limb {
+        dir: [0.2, -1.0, 0.1],
+        length: 0.9,
+        width: 0.3,
+        hinge: [1.0, 0.0, 0.0],
+        angle: 0.96,
+    },
+    Limb {
+        dir: [-0.2, 0.9, 0.5],
+        length: 0.7,
+        width: 0.3,
+        hinge: [1.0, 0.0, 0.0],
+        angle: -0.72,
+    },
+    Limb {
+        dir: [0.3, 0.2, -1.0],
+        length: 0.5,
+        width: 0.3,
+        hinge: [0.0, 1.0, 0.0],
+        angle: 0.6,
+    },
+];
+
+/// Semi-axes the default figure's body (and limbs) are scaled by.
+const FIGURE_AXES: [f64; 3] = [1.0, 0.8, 0.65];
+/// A limb's hinge sits on its axis at this multiple of the (scaled) unit sphere.
+const HINGE_RADIUS: f64 = 1.15;
+/// Length along the limb over which [`demo_pose`] blends from no turn to the full turn.
+const JOINT_LENGTH: f64 = 0.6;
+/// A point belongs to a limb when its sphere direction is within this many limb widths.
+const LIMB_REACH: f64 = 2.2;
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn unit(a: [f64; 3]) -> [f64; 3] {
+    let l = libm::sqrt(dot(a, a));
+    a.map(|x| x / l)
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|c| (a[c] - b[c]) * (a[c] - b[c])).sum()
+}
+
+/// The bundled default pair's first shape: the icosphere at `level` with each direction
+/// `s` pushed out to radius `1 + Σ length·exp(−|s − dir|² / width²)` over the five limbs,
+/// then scaled to the body's semi-axes `(1, 0.8, 0.65)`.
+pub fn demo_figure(level: u32) -> TriMesh {
+    let (mut v, f) = icosphere(level).into_parts();
+    for p in &mut v {
+        let r = 1.0
+            + LIMBS
+                .iter()
+                .map(|l| l.length * libm::exp(-dist2(*p, unit(l.dir)) / (l.width * l.width)))
+                .sum::<f64>();
+        *p = [0, 1, 2].map(|c| p[c] * r * FIGURE_AXES[c]);
+    }
+    TriMesh::new(v, f).expect("the figure is valid by construction")
+}
+
+/// The pose change that makes the default pair's second shape from a point `p` of
+/// [`demo_figure`] (libm throughout, so the bits are the same natively and in WebAssembly).
+/// The point's sphere direction `s = unit(p / axes)` picks the limb it belongs to (the
+/// nearest, within 2.2 widths; body points do not move). With `h` the limb's hinge point
+/// (its direction scaled to the axes, at 1.15) and `u` the distance of `p` past the hinge
+/// along the limb, `p` turns about the hinge axis through `h` by `angle · smoothstep(u / 0.6)`:
+/// rigidly beyond the joint, blended across it.
+pub fn demo_pose(p: [f64; 3]) -> [f64; 3] {
+    let s = unit([0, 1, 2].map(|c| p[c] / FIGURE_AXES[c]));
+    let Some(limb) = LIMBS
+        .iter()
+        .filter(|l| dist2(s, unit(l.dir)) < (LIMB_REACH * l.width) * (LIMB_REACH * l.width))
+        .min_by(|a, b| dist2(s, unit(a.dir)).total_cmp(&dist2(s, unit(b.dir))))
+    else {
+        return p;
+    };
+    let c = unit(limb.dir);
+    let scaled = [0, 1, 2].map(|k| c[k] * FIGURE_AXES[k]);
+    let hinge = scaled.map(|x| x * HINGE_RADIUS);
+    let along = unit(scaled);
+    let q = [0, 1, 2].map(|k| p[k] - hinge[k]);
+    let t = (dot(q, along) / JOINT_LENGTH).clamp(0.0, 1.0);
+    let angle = limb.angle * t * t * (3.0 - 2.0 * t);
+    let h = dot(limb.hinge, c);
+    let a = unit([0, 1, 2].map(|k| limb.hinge[k] - h * c[k]));
+    // Rodrigues: q cos θ + (a × q) sin θ + a (a·q)(1 − cos θ).
+    let (sn, cs) = (libm::sin(angle), libm::cos(angle));
+    let axq = [
+        a[1] * q[2] - a[2] * q[1],
+        a[2] * q[0] - a[0] * q[2],
+        a[0] * q[1] - a[1] * q[0],
+    ];
+    let aq = dot(a, q);
+    [0, 1, 2].map(|k| hinge[k] + q[k] * cs + axq[k] * sn + a[k] * aq * (1.0 - cs))
+}
+
+/// The bundled default pair: [`demo_figure`] and its [`demo_pose`]. Both share
 /// connectivity and vertex order, so the ground-truth map is the identity.
 pub fn demo_pair(level: u32) -> (TriMesh, TriMesh) {
-    let a = demo_blob(level);
-    let v: Vec<[f64; 3]> = a.vertices().iter().map(|&p| demo_deform(p)).collect();
+    let a = demo_figure(level);
+    let v: Vec<[f64; 3]> = a.vertices().iter().map(|&p| demo_pose(p)).collect();
     let b = TriMesh::new(v, a.faces().to_vec()).expect("same faces, finite vertices");
     (a, b)
 }
@@ -194,4 +309,73 @@ pub fn grid(nx: usize, ny: usize) -> TriMesh {
         }
     }
     TriMesh::new(v, f).expect("grid is valid by construction")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn edge_ratios(a: &TriMesh, b: &TriMesh) -> Vec<f64> {
+        let len = |m: &TriMesh, i: u32, j: u32| {
+            libm::sqrt(dist2(m.vertices()[i as usize], m.vertices()[j as usize]))
+        };
+        a.faces()
+            .iter()
+            .flat_map(|f| (0..3).map(move |e| (f[e], f[(e + 1) % 3])))
+            .map(|(i, j)| len(b, i, j) / len(a, i, j))
+            .collect()
+    }
+
+    #[test]
+    fn the_default_pair_is_a_nearly_isometric_pose_change() {
+        let (a, b) = demo_pair(4);
+        assert_eq!(a.faces(), b.faces());
+        assert_eq!(a.n_vertices(), 2562);
+        let r = edge_ratios(&a, &b);
+        let kept = r.iter().filter(|&&q| (0.9..1.1).contains(&q)).count();
+        let rigid = r.iter().filter(|&&q| (q - 1.0).abs() < 1e-9).count();
+        // Only the joints stretch: most edges keep their length, the body and the limbs'
+        // far ends exactly.
+        assert!(kept as f64 > 0.9 * r.len() as f64, "{kept} of {}", r.len());
+        assert!(
+            rigid as f64 > 0.6 * r.len() as f64,
+            "{rigid} of {}",
+            r.len()
+        );
+        // Yet the pose really changes: limb tips move by a good part of the figure's size.
+        let moved = a
+            .vertices()
+            .iter()
+            .zip(b.vertices())
+            .map(|(p, q)| libm::sqrt(dist2(*p, *q)))
+            .fold(0.0, f64::max);
+        assert!(moved > 1.0, "largest displacement {moved}");
+    }
+
+    #[test]
+    fn the_default_figure_has_no_mirror_symmetry() {
+        // For every plane through the centroid along a coordinate axis and the limbs'
+        // directions, the mirrored figure lies far from the figure.
+        let m = demo_figure(3);
+        let v = m.vertices();
+        let n = v.len() as f64;
+        let c = [0, 1, 2].map(|k| v.iter().map(|p| p[k]).sum::<f64>() / n);
+        let mut normals: Vec<[f64; 3]> =
+            alloc::vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        normals.extend(LIMBS.iter().map(|l| unit(l.dir)));
+        for nrm in normals {
+            let gap = v
+                .iter()
+                .map(|p| {
+                    let d = dot([0, 1, 2].map(|k| p[k] - c[k]), nrm);
+                    let q = [0, 1, 2].map(|k| p[k] - 2.0 * d * nrm[k]);
+                    v.iter().map(|r| dist2(q, *r)).fold(f64::INFINITY, f64::min)
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                libm::sqrt(gap) > 0.3,
+                "nearly symmetric about {nrm:?}: {gap}"
+            );
+        }
+    }
 }

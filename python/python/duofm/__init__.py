@@ -87,8 +87,8 @@ def read_mesh(path: Union[str, "os.PathLike[str]"]) -> Tuple[np.ndarray, np.ndar
 
 
 def demo_pair(level: int = 4) -> Tuple[Tuple[np.ndarray, np.ndarray], Tuple[np.ndarray, np.ndarray]]:
-    """The bundled default pair of ``duofm demo``: a bumpy asymmetric blob and its bent,
-    twisted copy with the same connectivity (the ground truth is the identity), each as
+    """The bundled default pair of ``duofm demo``: a five-limbed asymmetric figure and the
+    same figure in another pose, with the same connectivity (the ground truth is the identity), each as
     ``(vertices, faces)``; ``10·4^level + 2`` vertices (2 562 at level 4)."""
     (va, fa), (vb, fb) = _duofm.demo_pair(int(level))
 
