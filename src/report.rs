@@ -98,9 +98,14 @@ impl Report {
                     .to_string()
             }
             Some(r) => format!(
-                "; repaired: mirrored {:.1} % → {:.1} % ({} round{} through the target's symmetry, ZoomOut)",
+                "; repaired: mirrored {:.1} % → {:.1} % ({}{} round{} through the target's symmetry, ZoomOut)",
                 100.0 * r.mirrored_before,
                 100.0 * r.mirrored_after,
+                if r.from_descriptors {
+                    "the map from descriptors alone, "
+                } else {
+                    ""
+                },
                 r.rounds,
                 if r.rounds == 1 { "" } else { "s" }
             ),
@@ -135,12 +140,13 @@ impl Report {
             warnings.join(","),
             match self.repair {
                 Some(r) => format!(
-                    "{{\"applied\":{},\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{}}}",
+                    "{{\"applied\":{},\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{},\"from_descriptors\":{}}}",
                     r.applied,
                     num(r.mirrored_before),
                     num(r.mirrored_after),
                     r.rounds,
-                    r.flipped
+                    r.flipped,
+                    r.from_descriptors
                 ),
                 None => "null".to_string(),
             }

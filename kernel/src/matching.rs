@@ -16,12 +16,17 @@
 //! are reversed is sent back through the target's intrinsic symmetry
 //! (`correspondence::self_symmetry`, `correspondence::orientation_repair`) and refined
 //! again; a round is kept only when it lowers the mirrored share, and the repaired map
-//! replaces the network's only when its mirrored share is smaller. A map that looks
-//! healthy, or a pair above [`REPAIR_MAX_VERTICES`], is returned as the network gives it.
+//! replaces the network's only when its mirrored share is smaller. The map from descriptors
+//! alone (`correspondence::descriptor_map`: WKS and its orientation fields, no network),
+//! repaired the same way, is the second candidate: it is returned instead when its health
+//! report is better ([`repair_score`]), which is the case where the network, off its
+//! training set, tore the map apart. A map that looks healthy, or a pair above
+//! [`REPAIR_MAX_VERTICES`], is returned as the network gives it.
 
+use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
-    low_pass, map_from_fmap, map_health, repair_with_symmetry, self_symmetry, vertex_orientation,
-    zoomout, MapHealth, SymmetryParams,
+    descriptor_map, low_pass, map_from_fmap, map_health, repair_with_symmetry, self_symmetry,
+    vertex_orientation, zoomout, MapHealth, SymmetryParams,
 };
 use crate::descriptors::{wks, WksParams};
 use crate::fmap::{pair_loss, FmapParams, PairOutput, PairShape};
@@ -82,10 +87,21 @@ pub struct Repair {
     pub rounds: usize,
     /// Source vertices sent through the symmetry in the kept rounds.
     pub flipped: usize,
-    /// Whether the map returned is the repaired one: a repair that does not end with a
+    /// Whether the map returned is a repaired one: a repair that does not end with a
     /// smaller mirrored share than the network's map is dropped, and the network's map
     /// returned as it was.
     pub applied: bool,
+    /// Whether the map returned is the descriptor map (`correspondence::descriptor_map`,
+    /// repaired the same way) rather than the network's: it is when its
+    /// `mirrored + 10·jumps` is lower ([`repair_score`]).
+    pub from_descriptors: bool,
+}
+
+/// The figure the repair compares candidate maps by (smaller is better): the mirrored share
+/// plus 10 times the torn-edge share (`correspondence::symmetry::JUMPS_WEIGHT`), the same
+/// trade-off the symmetry and descriptor maps are chosen by.
+pub fn repair_score(h: &MapHealth) -> f64 {
+    h.mirrored + JUMPS_WEIGHT * h.jumps
 }
 
 /// The map layer's settings for matching: the defaults without the complex basis.
@@ -257,20 +273,62 @@ fn repair_map(
     if !zoomed {
         refine_zoomout(a, b, &mut t, REPAIR_ZOOMOUT)?;
     }
-    let mut cur = health(a, b, &t)?;
-    let mut rep = Repair {
-        mirrored_before: h.mirrored,
-        mirrored_after: cur.mirrored,
-        rounds: 0,
-        flipped: 0,
-        applied: true,
-    };
     let sym = self_symmetry(
         &b.data,
         &b.pair,
         &match_params(),
         &SymmetryParams::default(),
     )?;
+    let (t, cur, rounds, flipped) = symmetry_rounds(a, b, t, &sym)?;
+    let mut rep = Repair {
+        mirrored_before: h.mirrored,
+        mirrored_after: cur.mirrored,
+        rounds,
+        flipped,
+        applied: true,
+        from_descriptors: false,
+    };
+    // The network's map, repaired or as it was (whichever is less mirrored), against the
+    // descriptor map, repaired the same way: the lower `mirrored + 10·jumps` is returned.
+    let network = if cur.mirrored < h.mirrored { cur } else { h };
+    let (d, _) = descriptor_map(
+        (&a.data, &a.pair),
+        (&b.data, &b.pair),
+        &match_params(),
+        &SymmetryParams::default(),
+    )?;
+    let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, &sym)?;
+    if repair_score(&dh) < repair_score(&network) {
+        let rep = Repair {
+            mirrored_before: h.mirrored,
+            mirrored_after: dh.mirrored,
+            rounds: d_rounds,
+            flipped: d_flipped,
+            applied: true,
+            from_descriptors: true,
+        };
+        return Ok((d, rep));
+    }
+    if cur.mirrored >= h.mirrored {
+        rep.applied = false;
+        rep.mirrored_after = h.mirrored;
+        return Ok((raw, rep));
+    }
+    Ok((t, rep))
+}
+
+/// Up to [`REPAIR_ROUNDS`] rounds on a refined map `t`: its reversed part (the per-vertex
+/// orientation low-passed on [`REPAIR_SMOOTH`] eigenfunctions) goes through the target's
+/// symmetry `sym` and the map through ZoomOut again; a round is kept only when it lowers the
+/// mirrored share. Returns the map, its health, the rounds kept and the vertices they flipped.
+fn symmetry_rounds(
+    a: &Prepared,
+    b: &Prepared,
+    mut t: Vec<usize>,
+    sym: &[usize],
+) -> Result<(Vec<usize>, MapHealth, usize, usize)> {
+    let mut cur = health(a, b, &t)?;
+    let (mut rounds, mut flipped_all) = (0, 0);
     let ld = a.data.evals.len();
     for _ in 0..REPAIR_ROUNDS {
         let o = vertex_orientation(
@@ -281,7 +339,7 @@ fn repair_map(
             &t,
         )?;
         let smooth = low_pass(&a.data.evecs, ld, &a.data.mass, &o, REPAIR_SMOOTH);
-        let (mut t2, flipped) = repair_with_symmetry(&t, &smooth, &sym)?;
+        let (mut t2, flipped) = repair_with_symmetry(&t, &smooth, sym)?;
         if flipped == 0 {
             break;
         }
@@ -292,16 +350,10 @@ fn repair_map(
         }
         t = t2;
         cur = h2;
-        rep.rounds += 1;
-        rep.flipped += flipped;
-        rep.mirrored_after = cur.mirrored;
+        rounds += 1;
+        flipped_all += flipped;
     }
-    if cur.mirrored >= h.mirrored {
-        rep.applied = false;
-        rep.mirrored_after = h.mirrored;
-        return Ok((raw, rep));
-    }
-    Ok((t, rep))
+    Ok((t, cur, rounds, flipped_all))
 }
 
 /// The network's map, with ZoomOut when `refine`.

@@ -11,6 +11,9 @@
 //! - [`vts`]: the `.vts` ground-truth files (one 1-based vertex index per template point);
 //! - [`health`]: a map's health without ground truth (orientation kept, coverage,
 //!   continuity);
+//! - [`symmetry`]: a shape's intrinsic reflective symmetry; [`descriptor_map`]: an
+//!   orientation-preserving map between two shapes from descriptors alone;
+//!   [`orientation_repair`]: sending the reversed part of a map through the symmetry;
 //! - [`geodesic_error`]: the benchmark score (digest §5): per-template-point geodesic
 //!   error divided by `sqrt(area₂)`, its mean, and the fraction of template points sent to
 //!   the mirror-symmetric side.
@@ -19,6 +22,7 @@
 //! `T12` is a slice with one target vertex (0-based) per source vertex; template point `k`
 //! matches `vts1[k]` on shape 1 with `vts2[k]` on shape 2 (all 0-based once parsed).
 
+pub mod descriptor_map;
 pub mod extract;
 pub mod geodesic;
 pub mod geodesic_error;
@@ -29,6 +33,7 @@ pub mod orientation_repair;
 pub mod symmetry;
 pub mod vts;
 
+pub use descriptor_map::descriptor_map;
 pub use extract::{map_from_fmap, nearest_rows, zoomout};
 pub use geodesic::{geodesic_distances, geodesic_matrix, DijkstraWork, EdgeGraph};
 pub use geodesic_error::{

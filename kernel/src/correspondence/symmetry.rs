@@ -25,16 +25,18 @@
 
 use alloc::vec::Vec;
 
-use crate::correspondence::{map_from_fmap, map_health, zoomout};
-use crate::descriptors::{orientation_descriptors, wks, OrientationParams, WksParams};
+use crate::correspondence::descriptor_map::descriptor_candidate;
+use crate::correspondence::map_health;
+use crate::descriptors::{wks, OrientationParams, WksParams};
 use crate::error::{Error, Result};
-use crate::fmap::{pair_loss, FmapParams, PairShape};
+use crate::fmap::{FmapParams, PairShape};
 use crate::io::shape_npz::ShapeData;
 
 /// Weight of the torn edges against the reversed triangles when the candidates are compared.
 pub const JUMPS_WEIGHT: f64 = 10.0;
 
-/// Settings of [`self_symmetry`].
+/// Settings of [`self_symmetry`] (and of `correspondence::descriptor_map`, which shares
+/// its solve).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SymmetryParams {
     /// The orientation fields (pairs of WKS channels and their weight; `k_smooth` is
@@ -109,35 +111,7 @@ fn candidate(
     d: usize,
     o: &OrientationParams,
 ) -> Result<Vec<usize>> {
-    let (n, ld) = (data.n(), data.evals.len());
-    let w = orientation_descriptors(data, f, d, o)?;
-    let mut plus = Vec::with_capacity(2 * n * d);
-    let mut minus = Vec::with_capacity(2 * n * d);
-    for (fr, wr) in f.chunks_exact(d).zip(w.chunks_exact(d)) {
-        plus.extend_from_slice(fr);
-        plus.extend_from_slice(wr);
-        minus.extend_from_slice(fr);
-        minus.extend(wr.iter().map(|x| -x));
-    }
-    let out = pair_loss(pair, pair, &plus, &minus, 2 * d, fm, None)?;
-    let mut s = map_from_fmap(&data.evecs, n, ld, &data.evecs, n, ld, &out.c, fm.k)?;
-    let kz = p.k_zoomout.min(ld);
-    if kz > fm.k {
-        zoomout(
-            &data.evecs,
-            n,
-            ld,
-            &data.mass,
-            &data.evecs,
-            n,
-            ld,
-            &mut s,
-            fm.k,
-            kz,
-            p.zoomout_step.max(1),
-        )?;
-    }
-    Ok(s)
+    descriptor_candidate((data, pair, f), (data, pair, f), fm, p, d, o, true)
 }
 
 #[cfg(test)]
