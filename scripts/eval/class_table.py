@@ -5,7 +5,8 @@ digits, e.g. `michael12` -> `michael`), as BENCHMARKS.md prints it.
 Usage: python3 scripts/eval/class_table.py EVAL.json [BASELINE.json]
 
 For each class: pairs, mean error x100, worst pair, pairs above 10, mean mirror fraction, and the
-pairs whose map the orientation repair replaced (`health.repair.applied`). With a baseline, also the
+pairs whose map the orientation repair replaced (`health.repair.applied`), and of those, how many by the
+map from descriptors alone (`health.repair.from_descriptors`). With a baseline, also the
 baseline's mean per class and the pairs that got worse by more than 0.5. Standard library only.
 """
 import json
@@ -24,7 +25,8 @@ def by_class(rows):
 def main(path, base=None):
     d = json.load(open(path))
     b = {(r["source"], r["target"]): r for r in json.load(open(base))["pairs"]} if base else None
-    head = "| class | pairs | mean error ×100 | worst pair | pairs above 10 | mirror fraction | repaired |"
+    head = ("| class | pairs | mean error ×100 | worst pair | pairs above 10 | mirror fraction | repaired "
+            "| from descriptors |")
     if b:
         head += " before (mean) | worse by > 0.5 |"
     print(head)
@@ -35,8 +37,9 @@ def main(path, base=None):
         e = [r["error_x100"] for r in rows]
         m = [r["mirror_fraction"] or 0.0 for r in rows]
         rep = sum(1 for r in rows if (r["health"].get("repair") or {}).get("applied"))
+        desc = sum(1 for r in rows if (r["health"].get("repair") or {}).get("from_descriptors"))
         line = (f"| {name} | {len(rows)} | {sum(e) / len(e):.2f} | {max(e):.2f} | "
-                f"{sum(x > 10 for x in e)} | {sum(m) / len(m):.3f} | {rep} |")
+                f"{sum(x > 10 for x in e)} | {sum(m) / len(m):.3f} | {rep} | {desc} |")
         if b:
             be = [b[(r["source"], r["target"])]["error_x100"] for r in rows]
             worse = sum(1 for x, y in zip(be, e) if y > x + 0.5)

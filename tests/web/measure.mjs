@@ -1,8 +1,9 @@
 // Measurements for www/MEASUREMENTS.md that take too long for CI: fine-tuning a few
-// hundred steps in the page on the default pair (loss, time per step, ground-truth error
-// before and after).
+// hundred steps in the page (loss, time per step, wall time of the whole adaptation as the
+// user waits for it, ground-truth error before and after where the page knows it) on the
+// default pair, or on the pair of files A and B (dropped into the page and matched first).
 //
-//   node tests/web/measure.mjs [STEPS] [LR]      (after scripts/build-web.sh)
+//   node tests/web/measure.mjs [STEPS] [LR] [A B]      (after scripts/build-web.sh)
 
 import fs from 'node:fs';
 import http from 'node:http';
@@ -29,15 +30,28 @@ const page = await browser.newPage({ viewport: { width: 1280, height: 1100 } });
 await page.goto(`http://127.0.0.1:${server.address().port}/`);
 const done = () => page.waitForFunction(() => ['done', 'error'].includes(document.body.dataset.state), null, { timeout: 3600000 });
 await done();
+if (process.argv[5]) {
+  await page.setInputFiles('#source', process.argv[4]);
+  await page.setInputFiles('#target', process.argv[5]);
+  await page.click('#match');
+  await page.waitForFunction(() => document.body.dataset.state === 'running', null, { timeout: 10000 }).catch(() => {});
+  await done();
+}
 const before = await page.evaluate(() => window.duofmResult);
 await page.fill('#ft-steps', steps);
 await page.fill('#ft-lr', lr);
+const t0 = Date.now();
 await page.click('#finetune');
 await page.waitForFunction(() => document.body.dataset.state === 'running', null, { timeout: 10000 }).catch(() => {});
+// The progress bar moves while the steps run.
+const progress = await page.waitForFunction(() => +document.getElementById('progress').value > 0.1,
+  null, { timeout: 3600000 }).then(() => true).catch(() => false);
 await done();
+const wallSeconds = (Date.now() - t0) / 1000;
 const after = await page.evaluate(() => window.duofmResult);
 const out = {
   steps: +steps, lr: +lr,
+  vertices: before.map.length, wallSeconds, progressBarMoved: progress,
   before: before.groundTruth, after: after && after.groundTruth,
   timings: after && after.timings,
   msPerStep: after && after.timings.finetune / after.finetune.steps,
