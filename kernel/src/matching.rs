@@ -16,11 +16,12 @@
 //! are reversed is sent back through the target's intrinsic symmetry
 //! (`correspondence::self_symmetry`, `correspondence::orientation_repair`) and refined
 //! again; a round is kept only when it lowers the mirrored share, and the repaired map
-//! replaces the network's only when its mirrored share is smaller. The map from descriptors
+//! replaces the network's only when its mirrored share is smaller and its [`repair_score`]
+//! (which also counts torn edges) is better. The map from descriptors
 //! alone (`correspondence::descriptor_map`: WKS and its orientation fields, no network),
-//! repaired the same way, is the second candidate: it is returned instead when its health
-//! report is better ([`repair_score`]), which is the case where the network, off its
-//! training set, tore the map apart. A map that looks healthy, or a pair above
+//! repaired the same way, is the second candidate: it is returned instead when it tears no
+//! more edges and its health report is better ([`repair_score`]), which is the case where
+//! the network, off its training set, tore the map apart. A map that looks healthy, or a pair above
 //! [`REPAIR_MAX_VERTICES`], is returned as the network gives it.
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
@@ -88,12 +89,12 @@ pub struct Repair {
     /// Source vertices sent through the symmetry in the kept rounds.
     pub flipped: usize,
     /// Whether the map returned is a repaired one: a repair that does not end with a
-    /// smaller mirrored share than the network's map is dropped, and the network's map
-    /// returned as it was.
+    /// smaller mirrored share and a better [`repair_score`] than the network's map is
+    /// dropped, and the network's map returned as it was.
     pub applied: bool,
     /// Whether the map returned is the descriptor map (`correspondence::descriptor_map`,
-    /// repaired the same way) rather than the network's: it is when its
-    /// `mirrored + 10·jumps` is lower ([`repair_score`]).
+    /// repaired the same way) rather than the network's: it is when it tears no more of the
+    /// source's edges (`jumps`) than the network's map and its [`repair_score`] is lower.
     pub from_descriptors: bool,
 }
 
@@ -288,9 +289,12 @@ fn repair_map(
         applied: true,
         from_descriptors: false,
     };
-    // The network's map, repaired or as it was (whichever is less mirrored), against the
-    // descriptor map, repaired the same way: the lower `mirrored + 10·jumps` is returned.
-    let network = if cur.mirrored < h.mirrored { cur } else { h };
+    // The repaired network map counts only if it is less mirrored and scores better than
+    // the map it started from; then the descriptor map, repaired the same way, replaces
+    // whichever stands if it tears no more than the network's map and scores better still
+    // (score: `mirrored + 10·jumps`).
+    let repaired = cur.mirrored < h.mirrored && repair_score(&cur) < repair_score(&h);
+    let network = if repaired { cur } else { h };
     let (d, _) = descriptor_map(
         (&a.data, &a.pair),
         (&b.data, &b.pair),
@@ -298,7 +302,7 @@ fn repair_map(
         &SymmetryParams::default(),
     )?;
     let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, &sym)?;
-    if repair_score(&dh) < repair_score(&network) {
+    if dh.jumps <= h.jumps && repair_score(&dh) < repair_score(&network) {
         let rep = Repair {
             mirrored_before: h.mirrored,
             mirrored_after: dh.mirrored,
@@ -309,7 +313,7 @@ fn repair_map(
         };
         return Ok((d, rep));
     }
-    if cur.mirrored >= h.mirrored {
+    if !repaired {
         rep.applied = false;
         rep.mirrored_after = h.mirrored;
         return Ok((raw, rep));
