@@ -63,7 +63,11 @@ pub(crate) fn descriptor_candidate(
         x
     };
     let xa = stack(a.2, &wa, 1.0);
-    let xb = stack(b.2, wb.as_deref().unwrap_or(&wa), if reflect { -1.0 } else { 1.0 });
+    let xb = stack(
+        b.2,
+        wb.as_deref().unwrap_or(&wa),
+        if reflect { -1.0 } else { 1.0 },
+    );
     let out = pair_loss(a.1, b.1, &xa, &xb, 2 * d, fm, None)?;
     let (na, ka, nb, kb) = (a.0.n(), a.0.evals.len(), b.0.n(), b.0.evals.len());
     let mut s = map_from_fmap(&a.0.evecs, na, ka, &b.0.evecs, nb, kb, &out.c, fm.k)?;
