@@ -86,11 +86,13 @@ def test_match_options_reach_the_pipeline(demo_pair, duofm_bin, tmp_path):
     cli = np.loadtxt(out, dtype=np.int64)
     m = duofm.match(a, b, adapt=2)
     assert np.array_equal(m.map.astype(np.int64), cli)
-    # The default pair's map looks healthy: the repair does not run, with or without it.
-    assert m.health["repair"] is None
+    # The network's map of the default pair is flagged: by default the repair replaces it,
+    # and `repair=False` hands it over as it is, with its warnings.
+    fixed = duofm.match(a, b)
+    assert fixed.health["repair"] is not None and fixed.health["repair"]["applied"]
     raw = duofm.match(a, b, repair=False)
-    assert raw.health["repair"] is None
-    assert np.array_equal(raw.map, duofm.match(a, b).map)
+    assert raw.health["repair"] is None and not raw.health["ok"]
+    assert not np.array_equal(raw.map, fixed.map)
 
 
 def test_features_one_row_per_vertex(demo_pair):
