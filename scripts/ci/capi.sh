@@ -6,8 +6,8 @@
 #     builds and compares each map file byte for byte with `duofm match`'s;
 #   - compares every array of `duofm spectrum`'s .npz of the default mesh byte for byte
 #     with what the C interface gives (python3's zipfile reads the .npz);
-#   - runs both builds under valgrind on the level-3 default pair (642 vertices, about 50 s
-#     each: the 2562-vertex pair takes about 3.5 minutes) and compares those maps too;
+#   - runs both builds under valgrind on the level-3 default pair (642 vertices, about 150 s
+#     each, most of it the orientation repair) and compares those maps too;
 #   - runs the spectrum example under valgrind on the level-2 mesh (162 vertices; its bits
 #     are not compared there: valgrind reports no AVX-512, so the kernel takes its AVX2 paths);
 #   - runs both builds under valgrind on bad meshes (a missing file, garbage, an empty file,
