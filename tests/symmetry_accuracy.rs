@@ -10,8 +10,9 @@ mod common;
 use common::*;
 use duofm::load::load;
 use duofm_kernel::correspondence::{
-    geodesic_matrix, parse_vts, self_symmetry, EdgeGraph, SymmetryParams,
+    geodesic_matrix, parse_vts, self_symmetry, Described, EdgeGraph, SymmetryParams,
 };
+use duofm_kernel::descriptors::{wks, WksParams};
 use duofm_kernel::fmap::PairShape;
 use duofm_kernel::matching::match_params;
 use duofm_kernel::precompute::precompute;
@@ -59,7 +60,13 @@ fn tosca_symmetries_land_near_the_mirror_points() {
         let (vts, sym) = (vts_of(".vts"), vts_of(".sym.vts"));
         let d = precompute(&l.mesh, 128, 0).unwrap();
         let pair = PairShape::new(&d.evecs, &d.evals, &d.mass, Vec::new(), &[], &fm).unwrap();
-        let s = self_symmetry(&d, &pair, &fm, &SymmetryParams::default()).unwrap();
+        let f = wks(&d.evals, &d.evecs, d.n(), &WksParams::default()).unwrap();
+        let shape = Described {
+            data: &d,
+            pair: &pair,
+            wks: &f,
+        };
+        let s = self_symmetry(shape, &fm, &SymmetryParams::default()).unwrap();
         let g = EdgeGraph::new(&d.vertices, &d.faces).unwrap();
         let sources: Vec<usize> = sym.clone();
         let mut m = vec![0.0f32; sources.len() * n];

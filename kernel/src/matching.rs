@@ -27,7 +27,7 @@
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
     descriptor_map, low_pass, map_from_fmap, map_health, repair_with_symmetry, self_symmetry,
-    vertex_orientation, zoomout, MapHealth, SymmetryParams,
+    vertex_orientation, zoomout, Described, MapHealth, SymmetryParams,
 };
 use crate::descriptors::{wks, WksParams};
 use crate::fmap::{pair_loss, FmapParams, PairOutput, PairShape};
@@ -270,16 +270,40 @@ fn repair_map(
     h: MapHealth,
     zoomed: bool,
 ) -> Result<(Vec<usize>, Repair)> {
+    // What comes from descriptors first, while no other large buffer is alive: the target's
+    // symmetry and the descriptor map, each shape's WKS computed once for both.
+    let (sym, d) = {
+        let p = SymmetryParams::default();
+        let fm = match_params();
+        let fb = wks(
+            &b.data.evals,
+            &b.data.evecs,
+            b.data.n(),
+            &WksParams::default(),
+        )?;
+        let db = Described {
+            data: &b.data,
+            pair: &b.pair,
+            wks: &fb,
+        };
+        let sym = self_symmetry(db, &fm, &p)?;
+        let fa = wks(
+            &a.data.evals,
+            &a.data.evecs,
+            a.data.n(),
+            &WksParams::default(),
+        )?;
+        let da = Described {
+            data: &a.data,
+            pair: &a.pair,
+            wks: &fa,
+        };
+        (sym, descriptor_map(da, db, &fm, &p)?.0)
+    };
     let mut t = raw.clone();
     if !zoomed {
         refine_zoomout(a, b, &mut t, REPAIR_ZOOMOUT)?;
     }
-    let sym = self_symmetry(
-        &b.data,
-        &b.pair,
-        &match_params(),
-        &SymmetryParams::default(),
-    )?;
     let (t, cur, rounds, flipped) = symmetry_rounds(a, b, t, &sym)?;
     let mut rep = Repair {
         mirrored_before: h.mirrored,
@@ -295,12 +319,6 @@ fn repair_map(
     // (score: `mirrored + 10·jumps`).
     let repaired = cur.mirrored < h.mirrored && repair_score(&cur) < repair_score(&h);
     let network = if repaired { cur } else { h };
-    let (d, _) = descriptor_map(
-        (&a.data, &a.pair),
-        (&b.data, &b.pair),
-        &match_params(),
-        &SymmetryParams::default(),
-    )?;
     let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, &sym)?;
     if dh.jumps <= h.jumps && repair_score(&dh) < repair_score(&network) {
         let rep = Repair {

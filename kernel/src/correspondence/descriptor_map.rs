@@ -20,39 +20,64 @@
 //!
 //! As for the symmetry, the outcome depends on how much the WKS channels are smoothed before
 //! their gradients are taken, so the map is computed for each smoothing of
-//! [`SymmetryParams`] and the one that looks most like an orientation-keeping, untorn map is
-//! kept: the smallest `mirrored + 10·jumps` of its health report (`correspondence::health`).
+//! [`SymmetryParams`] and the best is kept by its health report (`correspondence::health`):
+//! here the one that looks most like an orientation-keeping, untorn map, the smallest
+//! `mirrored + 10·jumps`; for the symmetry the one that looks most like a reflection, the
+//! largest `mirrored − 10·jumps` ([`best_candidate`] does both).
 
 use alloc::vec::Vec;
 
 use crate::correspondence::symmetry::{SymmetryParams, JUMPS_WEIGHT};
 use crate::correspondence::{map_from_fmap, map_health, zoomout};
-use crate::descriptors::{orientation_descriptors, wks, OrientationParams, WksParams};
+use crate::descriptors::{orientation_descriptors, OrientationParams};
 use crate::error::{Error, Result};
 use crate::fmap::{pair_loss, FmapParams, PairShape};
 use crate::io::shape_npz::ShapeData;
 
-/// One shape as [`descriptor_candidate`] reads it: precomputation, map data, WKS (`n × d`).
-pub(crate) type Side<'a> = (&'a ShapeData, &'a PairShape, &'a [f64]);
+/// One shape as the descriptor solves read it: its precomputation, its map-layer data and
+/// its WKS channels (`descriptors::wks` with the default settings, `n × d`), computed once
+/// by the caller and shared by the symmetry and the descriptor map.
+#[derive(Clone, Copy, Debug)]
+pub struct Described<'a> {
+    /// The precomputation (cleaned, unit-area mesh and its spectrum).
+    pub data: &'a ShapeData,
+    /// Map-layer data for the solve's [`FmapParams`].
+    pub pair: &'a PairShape,
+    /// WKS channels, `n × d` row-major.
+    pub wks: &'a [f64],
+}
+
+impl Described<'_> {
+    /// The WKS width `d`; fails unless the channels are `n × d` with `d ≥ 1` and the map
+    /// data is this shape's.
+    fn width(&self) -> Result<usize> {
+        let n = self.data.n();
+        if n == 0 || self.wks.is_empty() || !self.wks.len().is_multiple_of(n) || self.pair.n != n {
+            return Err(Error::InvalidParameter {
+                what: "descriptor map: WKS or map data of another size than the shape",
+            });
+        }
+        Ok(self.wks.len() / n)
+    }
+}
 
 /// The map `a → b` whose functional map carries `[f, w]` of `a` to `[f, ±w]` of `b`
-/// (`−` when `reflect`), refined by ZoomOut.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn descriptor_candidate(
-    a: Side<'_>,
-    b: Side<'_>,
+/// (`−` when `reflect`), refined by ZoomOut, for one smoothing `o` of the fields.
+fn candidate(
+    a: Described<'_>,
+    b: Described<'_>,
     fm: &FmapParams,
     p: &SymmetryParams,
     d: usize,
     o: &OrientationParams,
     reflect: bool,
 ) -> Result<Vec<usize>> {
-    let wa = orientation_descriptors(a.0, a.2, d, o)?;
+    let wa = orientation_descriptors(a.data, a.wks, d, o)?;
     // A shape against itself (the symmetry) needs its fields once.
-    let wb = if core::ptr::eq(a.0, b.0) {
+    let wb = if core::ptr::eq(a.data, b.data) {
         None
     } else {
-        Some(orientation_descriptors(b.0, b.2, d, o)?)
+        Some(orientation_descriptors(b.data, b.wks, d, o)?)
     };
     let stack = |f: &[f64], w: &[f64], sign: f64| -> Vec<f64> {
         let mut x = Vec::with_capacity(2 * f.len());
@@ -62,23 +87,28 @@ pub(crate) fn descriptor_candidate(
         }
         x
     };
-    let xa = stack(a.2, &wa, 1.0);
+    let xa = stack(a.wks, &wa, 1.0);
     let xb = stack(
-        b.2,
+        b.wks,
         wb.as_deref().unwrap_or(&wa),
         if reflect { -1.0 } else { 1.0 },
     );
-    let out = pair_loss(a.1, b.1, &xa, &xb, 2 * d, fm, None)?;
-    let (na, ka, nb, kb) = (a.0.n(), a.0.evals.len(), b.0.n(), b.0.evals.len());
-    let mut s = map_from_fmap(&a.0.evecs, na, ka, &b.0.evecs, nb, kb, &out.c, fm.k)?;
+    let out = pair_loss(a.pair, b.pair, &xa, &xb, 2 * d, fm, None)?;
+    let (na, ka, nb, kb) = (
+        a.data.n(),
+        a.data.evals.len(),
+        b.data.n(),
+        b.data.evals.len(),
+    );
+    let mut s = map_from_fmap(&a.data.evecs, na, ka, &b.data.evecs, nb, kb, &out.c, fm.k)?;
     let kz = p.k_zoomout.min(ka).min(kb);
     if kz > fm.k {
         zoomout(
-            &a.0.evecs,
+            &a.data.evecs,
             na,
             ka,
-            &a.0.mass,
-            &b.0.evecs,
+            &a.data.mass,
+            &b.data.evecs,
             nb,
             kb,
             &mut s,
@@ -90,42 +120,75 @@ pub(crate) fn descriptor_candidate(
     Ok(s)
 }
 
-/// The orientation-preserving map `a → b` from descriptors alone (one target vertex per
-/// source vertex; see the module docs), and its score `mirrored + 10·jumps` (smaller is
-/// better). Each side is a shape's precomputation and its map-layer data for `fm`.
-///
-/// Fails with [`Error::InvalidParameter`] when a spectrum is shorter than the map's size.
-pub fn descriptor_map(
-    a: (&ShapeData, &PairShape),
-    b: (&ShapeData, &PairShape),
+/// The best of the maps `a → b` over the smoothings of `p` (see the module docs) and its
+/// score, smaller being better: `mirrored + 10·jumps` of its health report, or, when
+/// `reflect` (the symmetry: `[f, w]` carried to `[f, −w]`), `10·jumps − mirrored`.
+pub(crate) fn best_candidate(
+    a: Described<'_>,
+    b: Described<'_>,
     fm: &FmapParams,
     p: &SymmetryParams,
+    reflect: bool,
 ) -> Result<(Vec<usize>, f64)> {
-    let fa = wks(&a.0.evals, &a.0.evecs, a.0.n(), &WksParams::default())?;
-    let fb = wks(&b.0.evals, &b.0.evecs, b.0.n(), &WksParams::default())?;
-    let d = fa.len() / a.0.n().max(1);
-    let ld = a.0.evals.len().min(b.0.evals.len());
-    let mut best: Option<(f64, Vec<usize>)> = None;
+    let d = a.width()?;
+    if b.width()? != d {
+        return Err(Error::InvalidParameter {
+            what: "descriptor map: the two shapes' WKS widths differ",
+        });
+    }
+    let ld = a.data.evals.len().min(b.data.evals.len());
+    if ld < fm.k {
+        return Err(Error::InvalidParameter {
+            what: "descriptor map: fewer eigenpairs than the map's size",
+        });
+    }
+    let mut best: Option<(Vec<usize>, f64)> = None;
     for &k_smooth in &p.smoothings {
         let o = OrientationParams {
             k_smooth: k_smooth.min(ld),
             ..p.orientation
         };
-        let t = descriptor_candidate((a.0, a.1, &fa), (b.0, b.1, &fb), fm, p, d, &o, false)?;
-        let h = map_health(&a.0.vertices, &a.0.faces, &b.0.vertices, &b.0.faces, &t)?;
-        let score = h.mirrored + JUMPS_WEIGHT * h.jumps;
-        if best.as_ref().is_none_or(|b| score < b.0) {
-            best = Some((score, t));
+        let t = candidate(a, b, fm, p, d, &o, reflect)?;
+        let h = map_health(
+            &a.data.vertices,
+            &a.data.faces,
+            &b.data.vertices,
+            &b.data.faces,
+            &t,
+        )?;
+        let score = if reflect {
+            JUMPS_WEIGHT * h.jumps - h.mirrored
+        } else {
+            h.mirrored + JUMPS_WEIGHT * h.jumps
+        };
+        if best.as_ref().is_none_or(|b| score < b.1) {
+            best = Some((t, score));
         }
     }
-    best.map(|(s, t)| (t, s)).ok_or(Error::InvalidParameter {
+    best.ok_or(Error::InvalidParameter {
         what: "descriptor map: no smoothing to try",
     })
+}
+
+/// The orientation-preserving map `a → b` from descriptors alone (one target vertex per
+/// source vertex; see the module docs), and its score `mirrored + 10·jumps` (smaller is
+/// better).
+///
+/// Fails with [`Error::InvalidParameter`] when a spectrum is shorter than the map's size or
+/// a shape's WKS or map data do not fit it.
+pub fn descriptor_map(
+    a: Described<'_>,
+    b: Described<'_>,
+    fm: &FmapParams,
+    p: &SymmetryParams,
+) -> Result<(Vec<usize>, f64)> {
+    best_candidate(a, b, fm, p, false)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::descriptors::{wks, WksParams};
     use crate::matching::match_params;
     use crate::mesh::normalize_unit_area;
     use crate::mesh::shapes::demo_pair;
@@ -142,11 +205,18 @@ mod tests {
         let side = |m: &crate::mesh::TriMesh| {
             let d = precompute(m, 128, 0).unwrap();
             let p = PairShape::new(&d.evecs, &d.evals, &d.mass, Vec::new(), &[], &fm).unwrap();
-            (d, p)
+            let f = wks(&d.evals, &d.evecs, d.n(), &WksParams::default()).unwrap();
+            (d, p, f)
         };
-        let ((da, pa), (db, pb)) = (side(&a), side(&b));
-        let (t, score) =
-            descriptor_map((&da, &pa), (&db, &pb), &fm, &SymmetryParams::default()).unwrap();
+        let ((da, pa, fa), (db, pb, fb)) = (side(&a), side(&b));
+        let described = |data, pair, wks| Described { data, pair, wks };
+        let (t, score) = descriptor_map(
+            described(&da, &pa, &fa),
+            described(&db, &pb, &fb),
+            &fm,
+            &SymmetryParams::default(),
+        )
+        .unwrap();
         let v = b.vertices();
         let dist = |i: usize, j: usize| {
             libm::sqrt((0..3).map(|c| (v[i][c] - v[j][c]).powi(2)).sum::<f64>())

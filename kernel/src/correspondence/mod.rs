@@ -33,7 +33,7 @@ pub mod orientation_repair;
 pub mod symmetry;
 pub mod vts;
 
-pub use descriptor_map::descriptor_map;
+pub use descriptor_map::{descriptor_map, Described};
 pub use extract::{map_from_fmap, nearest_rows, zoomout};
 pub use geodesic::{geodesic_distances, geodesic_matrix, DijkstraWork, EdgeGraph};
 pub use geodesic_error::{

@@ -25,12 +25,12 @@
 
 use alloc::vec::Vec;
 
-use crate::correspondence::descriptor_map::descriptor_candidate;
-use crate::correspondence::map_health;
-use crate::descriptors::{wks, OrientationParams, WksParams};
-use crate::error::{Error, Result};
-use crate::fmap::{FmapParams, PairShape};
-use crate::io::shape_npz::ShapeData;
+use crate::correspondence::descriptor_map::{best_candidate, Described};
+use crate::descriptors::OrientationParams;
+#[cfg(doc)]
+use crate::error::Error;
+use crate::error::Result;
+use crate::fmap::FmapParams;
 
 /// Weight of the torn edges against the reversed triangles when the candidates are compared.
 pub const JUMPS_WEIGHT: f64 = 10.0;
@@ -65,58 +65,24 @@ impl Default for SymmetryParams {
     }
 }
 
-/// The vertex map of `data`'s intrinsic reflective symmetry (`S(v)` for every vertex `v`),
-/// with `pair` the shape's map-layer data for `fm` (see the module docs).
+/// The vertex map of a shape's intrinsic reflective symmetry (`S(v)` for every vertex `v`;
+/// see the module docs), from its precomputation, map-layer data for `fm` and WKS.
+///
+/// Fails with [`Error::InvalidParameter`] when the spectrum is shorter than the map's size or
+/// the WKS or map data are another shape's.
 pub fn self_symmetry(
-    data: &ShapeData,
-    pair: &PairShape,
+    shape: Described<'_>,
     fm: &FmapParams,
     p: &SymmetryParams,
 ) -> Result<Vec<usize>> {
-    let n = data.n();
-    let ld = data.evals.len();
-    if ld < fm.k || pair.n != n {
-        return Err(Error::InvalidParameter {
-            what:
-                "self-symmetry: fewer eigenpairs than the map's size, or another shape's map data",
-        });
-    }
-    let f = wks(&data.evals, &data.evecs, n, &WksParams::default())?;
-    let d = f.len() / n.max(1);
-    let mut best: Option<(f64, Vec<usize>)> = None;
-    for &k_smooth in &p.smoothings {
-        let o = OrientationParams {
-            k_smooth: k_smooth.min(ld),
-            ..p.orientation
-        };
-        let s = candidate(data, pair, fm, p, &f, d, &o)?;
-        let h = map_health(&data.vertices, &data.faces, &data.vertices, &data.faces, &s)?;
-        let score = h.mirrored - JUMPS_WEIGHT * h.jumps;
-        if best.as_ref().is_none_or(|b| score > b.0) {
-            best = Some((score, s));
-        }
-    }
-    best.map(|b| b.1).ok_or(Error::InvalidParameter {
-        what: "self-symmetry: no smoothing to try",
-    })
-}
-
-/// The symmetry for one smoothing of the orientation fields.
-fn candidate(
-    data: &ShapeData,
-    pair: &PairShape,
-    fm: &FmapParams,
-    p: &SymmetryParams,
-    f: &[f64],
-    d: usize,
-    o: &OrientationParams,
-) -> Result<Vec<usize>> {
-    descriptor_candidate((data, pair, f), (data, pair, f), fm, p, d, o, true)
+    best_candidate(shape, shape, fm, p, true).map(|(s, _)| s)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::descriptors::{wks, WksParams};
+    use crate::fmap::PairShape;
     use crate::mesh::normalize_unit_area;
     use crate::mesh::shapes::{mirror_vertices, symmetric_blob};
     use crate::precompute::precompute;
@@ -130,7 +96,13 @@ mod tests {
         let fm = crate::matching::match_params();
         let pair =
             PairShape::new(&data.evecs, &data.evals, &data.mass, Vec::new(), &[], &fm).unwrap();
-        let s = self_symmetry(&data, &pair, &fm, &SymmetryParams::default()).unwrap();
+        let f = wks(&data.evals, &data.evecs, data.n(), &WksParams::default()).unwrap();
+        let shape = Described {
+            data: &data,
+            pair: &pair,
+            wks: &f,
+        };
+        let s = self_symmetry(shape, &fm, &SymmetryParams::default()).unwrap();
         // Within two edge lengths of the true mirror vertex, nearly everywhere; the identity
         // (what descriptors alone would give) is far from it off the plane x = 0.
         let v = m.vertices();
