@@ -5,6 +5,7 @@
 mod cache;
 mod cmd;
 mod heap;
+mod progress;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -269,7 +270,7 @@ fn refinement(zoomout: bool, no_repair: bool) -> duofm_kernel::matching::Refinem
 #[derive(clap::Args, Debug)]
 struct AdaptArgs {
     /// Adapt the network to the pair first: this many Adam steps of the unsupervised loss
-    /// (both directions in turn, from the shipped or given weights; about 0.2 s a step for
+    /// (both directions in turn, from the shipped or given weights; about 0.12 s a step for
     /// a 5 000-vertex pair on two cores).
     #[arg(long, default_value_t = 0)]
     adapt: usize,

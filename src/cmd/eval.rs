@@ -6,6 +6,7 @@
 
 use crate::cache::precomputed;
 use crate::cmd::train::mesh_files;
+use crate::progress;
 use duofm::adapt::{adapt_pair, AdaptOptions};
 use duofm::pipeline::{load_model, prepare, Prepared};
 use duofm::report::Report;
@@ -118,6 +119,11 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
     let cache = crate::cache::resolve(args.cache.as_deref())?;
     crate::cache::announce(&cache);
     let mut prepared: HashMap<String, Prepared> = HashMap::new();
+    let n_shapes = pairs
+        .iter()
+        .flat_map(|(a, b)| [a, b])
+        .collect::<std::collections::HashSet<_>>()
+        .len();
     // One tape for every shape: its buffers are reused from one to the next.
     let mut tape = Tape::with_threads(2);
     for (a, b) in &pairs {
@@ -138,10 +144,11 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
                     .map_err(|e| format!("{nm}: {e}"))?;
             }
             prepared.insert(nm.clone(), p);
-            eprint!("\rduofm: {} shapes ready", prepared.len());
+            let ready = prepared.len();
+            progress::update(ready, n_shapes, || format!("{ready} shapes ready"));
         }
     }
-    eprintln!();
+    progress::end();
     // Group by target so each target's geodesic matrix is computed once.
     let mut order: Vec<usize> = (0..pairs.len()).collect();
     order.sort_by(|&i, &j| pairs[i].1.cmp(&pairs[j].1));
@@ -194,9 +201,11 @@ pub fn eval(args: EvalArgs) -> Result<(), String> {
             None => None,
         };
         rows.push((pi, 100.0 * mean, mirror, report));
-        eprint!("\rduofm: evaluated {}/{} pairs", done + 1, pairs.len());
+        progress::update(done + 1, pairs.len(), || {
+            format!("evaluated {}/{} pairs", done + 1, pairs.len())
+        });
     }
-    eprintln!();
+    progress::end();
     rows.sort_by_key(|r| r.0);
     let mean_err = rows.iter().map(|r| r.1).sum::<f64>() / rows.len() as f64;
     let mirrors: Vec<f64> = rows.iter().filter_map(|r| r.2).collect();

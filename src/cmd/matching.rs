@@ -9,6 +9,7 @@
 //! the nearest kept vertex). Boundaries, non-manifold edges and duplicate triangles are
 //! fine: matching needs only the Laplacian basis, not the complex one.
 
+use crate::progress;
 use duofm::adapt::{adapt_pair, AdaptOptions};
 use duofm::load::load;
 use duofm::matcher::{coordinate_colors, match_sides_with, prepare_pair, Timed};
@@ -55,12 +56,12 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
     let ((mut sa, ta), (mut sb, tb)) = prepared_pair(a, b, &net, o.working)?;
     let mut adapt_json = String::from("null");
     if let Some(ao) = &o.adapt {
-        let mut last = 0.0;
         let ad = adapt_pair(&net, &mut sa.prepared, &mut sb.prepared, ao, &mut |i, r| {
-            last = r.loss;
-            eprint!("\rduofm: adapting {i}/{} (loss {:.3})", ao.steps, r.loss);
+            progress::update(i, ao.steps, || {
+                format!("adapting {i}/{} (loss {:.3})", ao.steps, r.loss)
+            });
         })?;
-        eprintln!();
+        progress::end();
         eprintln!(
             "duofm: adapted in {:.2} s ({:.3} s a step{}, set-up {:.2} s); pair loss {:.3} -> {:.3}",
             ad.seconds,
@@ -70,7 +71,6 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
             ad.loss.0,
             ad.loss.1
         );
-        let _ = last;
         adapt_json = format!(
             "{{\"steps\":{},\"lr\":{},\"seed\":{},\"with_q\":{},\"loss_before\":{},\"loss_after\":{},\"seconds\":{},\"seconds_per_step\":{}}}",
             ao.steps,

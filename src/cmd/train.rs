@@ -13,6 +13,7 @@
 //! that diverged); `--clip-grad` bounds the gradient norm against such spikes.
 
 use crate::cache::precomputed;
+use crate::progress;
 use duofm_kernel::fmap::FmapParams;
 use duofm_kernel::io::safetensors::{read_safetensors, write_safetensors};
 use duofm_kernel::nn::rng::Rng;
@@ -106,7 +107,9 @@ pub fn prepare_shapes(
                             let s = TrainShape::new(&d, fmap)
                                 .map_err(|e| format!("{}: {e}", f.display()))?;
                             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                            eprint!("\rduofm: precomputing shapes {k}/{total}  ");
+                            progress::update(k, total, || {
+                                format!("precomputing shapes {k}/{total}")
+                            });
                             Ok(s)
                         })
                         .collect::<Vec<_>>()
@@ -121,10 +124,10 @@ pub fn prepare_shapes(
             })
             .collect()
     });
-    eprintln!(
-        "\rduofm: {total} shapes ready in {:.1} s          ",
+    progress::finish(&format!(
+        "{total} shapes ready in {:.1} s",
         t0.elapsed().as_secs_f64()
-    );
+    ));
     results.into_iter().collect()
 }
 
@@ -446,15 +449,17 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
                 }
             }
         }
-        if step % 10 == 0 || step == total {
+        if !progress::live() || step % 10 == 0 || step == total {
             let rate = (step - start) as f64 / el.max(1e-9);
             let eta = (total - step) as f64 / rate.max(1e-9);
-            eprint!(
-                "\rduofm: step {step}/{total}  loss {:.3} (avg {:.3})  {rate:.2} steps/s  ETA {}   ",
-                rep.loss,
-                ema.unwrap_or(0.0),
-                fmt_secs(eta)
-            );
+            progress::update(step, total, || {
+                format!(
+                    "step {step}/{total}  loss {:.3} (avg {:.3})  {rate:.2} steps/s  ETA {}   ",
+                    rep.loss,
+                    ema.unwrap_or(0.0),
+                    fmt_secs(eta)
+                )
+            });
         }
         if step % args.checkpoint_every == 0 || step == total {
             save_checkpoint(&tr, step, &args, shapes.len())?;
@@ -477,8 +482,9 @@ pub fn train(args: TrainArgs) -> Result<(), String> {
             }
         }
     }
+    progress::end();
     eprintln!(
-        "\nduofm: trained {} steps in {}; model {} (checkpoint {}, log {})",
+        "duofm: trained {} steps in {}; model {} (checkpoint {}, log {})",
         step - start,
         fmt_secs(t0.elapsed().as_secs_f64()),
         args.out.display(),
