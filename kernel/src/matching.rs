@@ -21,7 +21,8 @@
 //! alone (`correspondence::descriptor_map`: WKS and its orientation fields, no network),
 //! repaired the same way, is the second candidate: it is returned instead when it tears no
 //! more edges and its health report is better ([`repair_score`]), which is the case where
-//! the network, off its training set, tore the map apart. A map that looks healthy, or a pair above
+//! the network, off its training set, tore the map apart. The map handed over gets a last ZoomOut
+//! on the whole spectrum ([`REPAIR_FINAL_ZOOMOUT`]). A map that looks healthy, or a pair above
 //! [`REPAIR_MAX_VERTICES`], is returned as the network gives it.
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
@@ -47,6 +48,12 @@ pub const REPAIR_ROUNDS: usize = 2;
 /// ZoomOut settings inside the repair `(k_init, k_final, step)`: [`ZOOMOUT`]'s sizes in
 /// coarser steps (a third of the nearest-neighbour searches).
 pub const REPAIR_ZOOMOUT: (usize, usize, usize) = (30, 100, 10);
+
+/// The last ZoomOut of a map the repair hands over `(k_init, k_final, step)`: from the map
+/// layer's size to the whole precomputed spectrum (128 eigenvectors, capped by both spectra).
+/// On 48 repaired TOSCA_r pairs it took the mean error from 5.01 to 4.53 (40 pairs better by
+/// more than 0.1, 5 worse), against 4.73 for [`ZOOMOUT`]'s settings.
+pub const REPAIR_FINAL_ZOOMOUT: (usize, usize, usize) = (30, 128, 4);
 
 /// The repair runs only when both working meshes have at most this many vertices: its
 /// ZoomOut searches all target vertices for every source vertex (quadratic), which takes
@@ -320,23 +327,33 @@ fn repair_map(
     let repaired = cur.mirrored < h.mirrored && repair_score(&cur) < repair_score(&h);
     let network = if repaired { cur } else { h };
     let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, &sym)?;
+    // The map handed over gets its last ZoomOut, on the whole spectrum.
+    let finish = |mut t: Vec<usize>, rep: Repair| -> Result<(Vec<usize>, Repair)> {
+        refine_zoomout(a, b, &mut t, REPAIR_FINAL_ZOOMOUT)?;
+        let mirrored_after = health(a, b, &t)?.mirrored;
+        Ok((
+            t,
+            Repair {
+                mirrored_after,
+                ..rep
+            },
+        ))
+    };
     if dh.jumps <= h.jumps && repair_score(&dh) < repair_score(&network) {
         let rep = Repair {
-            mirrored_before: h.mirrored,
-            mirrored_after: dh.mirrored,
             rounds: d_rounds,
             flipped: d_flipped,
-            applied: true,
             from_descriptors: true,
+            ..rep
         };
-        return Ok((d, rep));
+        return finish(d, rep);
     }
     if !repaired {
         rep.applied = false;
         rep.mirrored_after = h.mirrored;
         return Ok((raw, rep));
     }
-    Ok((t, rep))
+    finish(t, rep)
 }
 
 /// Up to [`REPAIR_ROUNDS`] rounds on a refined map `t`: its reversed part (the per-vertex
