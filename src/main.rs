@@ -170,7 +170,8 @@ enum Command {
         /// Also write B as a PLY coloured by the colours of A it is matched to.
         #[arg(long)]
         color_out: Option<PathBuf>,
-        /// Refine the map with ZoomOut (30 → 100 eigenvectors, step 3).
+        /// Refine the network's map with ZoomOut (30 → 100 eigenvectors, step 3); a map its
+        /// health report flags goes through the repair instead, as without this flag.
         #[arg(long)]
         zoomout: bool,
         /// Hand over the network's map as it is, even when its health report says it looks
@@ -240,7 +241,7 @@ enum Command {
         /// Model weights; default: the shipped model.
         #[arg(long)]
         model: Option<PathBuf>,
-        /// Refine the map with ZoomOut.
+        /// Refine the network's maps with ZoomOut (flagged maps go through the repair instead).
         #[arg(long)]
         zoomout: bool,
         /// No orientation repair of a broken map.

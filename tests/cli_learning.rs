@@ -659,3 +659,44 @@ fn demo_matches_its_default_pair_closely() {
     }
     assert_eq!(read_map(&d.join("map.txt")).len(), 2562);
 }
+
+#[test]
+fn the_repair_is_decided_on_the_networks_own_map() {
+    // The health report that decides on the repair is the network's map's, before any
+    // ZoomOut: a flagged pair gets the same repaired map with or without `--zoomout`, and
+    // a healthy one the refined network map, whatever the repair setting.
+    let d = dir("decided");
+    ok(&duofm(&["demo", "--out-dir", s(&d)]));
+    let run = |a: &Path, b: &Path, name: &str, extra: &[&str]| {
+        let map = d.join(format!("{name}.txt"));
+        let mut args = vec!["match", s(a), s(b), "--out", s(&map), "--json"];
+        args.extend(extra);
+        let o = duofm(&args);
+        ok(&o);
+        let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        (read_map(&map), out["health"]["repair"].clone())
+    };
+    let (a, b) = (d.join("demo_a.off"), d.join("demo_b.off"));
+    let (plain, rp) = run(&a, &b, "plain", &[]);
+    let (zoomed, rz) = run(&a, &b, "zoomed", &["--zoomout"]);
+    assert_eq!(
+        rp["applied"], true,
+        "the bundled pair's map is repaired: {rp}"
+    );
+    assert_eq!(rp, rz);
+    assert!(plain == zoomed, "--zoomout changed the repaired map");
+    let Some(data) = common::data_dir() else {
+        return;
+    };
+    let f = data.join("FAUST_r/shapes_test");
+    let (a, b) = (f.join("tr_reg_080.off"), f.join("tr_reg_081.off"));
+    let (raw, r0) = run(&a, &b, "raw", &[]);
+    let (zoomed, rz) = run(&a, &b, "healthy-zoomed", &["--zoomout"]);
+    let (bare, _) = run(&a, &b, "healthy-bare", &["--zoomout", "--no-repair"]);
+    assert!(
+        r0.is_null() && rz.is_null(),
+        "080 → 081 looks healthy: {r0}"
+    );
+    assert!(zoomed == bare, "the repair touched a healthy map");
+    assert!(zoomed != raw, "--zoomout left the map as it was");
+}

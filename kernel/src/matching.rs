@@ -9,8 +9,9 @@
 //! (`correspondence::map_from_fmap`), optionally refined by ZoomOut (Melzi et al. 2019).
 //! Matching reads only the Laplacian basis: the complex one is not needed (`kq = 0`).
 //!
-//! **Orientation repair** (on by default, [`Refinement`]): when the map's own health report
-//! (`correspondence::map_health`) says it looks mirrored, collapsed or torn — which on shapes
+//! **Orientation repair** (on by default, [`Refinement`]): when the network's map's own
+//! health report (`correspondence::map_health`, before any ZoomOut) says it looks mirrored,
+//! collapsed or torn — which on shapes
 //! unlike the training set mostly means that part of the surface went to the mirror side —
 //! the map is refined by ZoomOut, then up to [`REPAIR_ROUNDS`] times the part whose images
 //! are reversed is sent back through the target's intrinsic symmetry
@@ -21,9 +22,10 @@
 //! alone (`correspondence::descriptor_map`: WKS and its orientation fields, no network),
 //! repaired the same way, is the second candidate: it is returned instead when it tears no
 //! more edges and its health report is better ([`repair_score`]), which is the case where
-//! the network, off its training set, tore the map apart. The map handed over gets a last ZoomOut
-//! on the whole spectrum ([`REPAIR_FINAL_ZOOMOUT`]). A map that looks healthy, or a pair above
-//! [`REPAIR_MAX_VERTICES`], is returned as the network gives it.
+//! the network, off its training set, tore the map apart. The map handed over gets a last
+//! ZoomOut on the whole spectrum ([`REPAIR_FINAL_ZOOMOUT`]). A map that looks healthy, or a
+//! pair above [`REPAIR_MAX_VERTICES`], is returned as the network gives it (refined by
+//! [`ZOOMOUT`] when asked).
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
@@ -216,23 +218,33 @@ pub fn vertex_map_and_fmap(
 
 /// [`vertex_map_and_fmap`] with its refinement chosen, and what the repair did (`None`
 /// when it did not run: repair off, or a map that looks healthy).
+///
+/// The health report that decides on the repair is always the network's map's, before any
+/// ZoomOut: a map that looks healthy is handed over (refined when `r.zoomout`), one that looks
+/// broken goes through the repair whether or not ZoomOut was asked for (the repair refines
+/// its candidates itself), and when the repair is dropped the network's map is handed over,
+/// refined when `r.zoomout`.
 pub fn vertex_map_refined(
     a: &Prepared,
     b: &Prepared,
     d: usize,
     r: Refinement,
 ) -> Result<(Vec<usize>, PairOutput, Option<Repair>)> {
-    let (mut t, o) = network_map(a, b, d, r.zoomout)?;
-    let mut repair = None;
+    let (mut t, o) = network_map(a, b, d)?;
     if r.repair && a.data.n().max(b.data.n()) <= REPAIR_MAX_VERTICES {
         let h = health(a, b, &t)?;
         if h.looks_broken(a.data.n(), b.data.n()) {
-            let (t2, rep) = repair_map(a, b, t, h, r.zoomout)?;
-            t = t2;
-            repair = Some(rep);
+            let (mut t, rep) = repair_map(a, b, t, h)?;
+            if !rep.applied && r.zoomout {
+                refine_zoomout(a, b, &mut t, ZOOMOUT)?;
+            }
+            return Ok((t, o, Some(rep)));
         }
     }
-    Ok((t, o, repair))
+    if r.zoomout {
+        refine_zoomout(a, b, &mut t, ZOOMOUT)?;
+    }
+    Ok((t, o, None))
 }
 
 fn health(a: &Prepared, b: &Prepared, t: &[usize]) -> Result<MapHealth> {
@@ -269,13 +281,12 @@ fn refine_zoomout(
     )
 }
 
-/// The orientation repair of `t` (health `h`; `zoomed`: `t` is already refined).
+/// The orientation repair of the network's map `raw` (health `h`).
 fn repair_map(
     a: &Prepared,
     b: &Prepared,
     raw: Vec<usize>,
     h: MapHealth,
-    zoomed: bool,
 ) -> Result<(Vec<usize>, Repair)> {
     // What comes from descriptors first, while no other large buffer is alive: the target's
     // symmetry and the descriptor map, each shape's WKS computed once for both.
@@ -308,9 +319,7 @@ fn repair_map(
         (sym, descriptor_map(da, db, &fm, &p)?.0)
     };
     let mut t = raw.clone();
-    if !zoomed {
-        refine_zoomout(a, b, &mut t, REPAIR_ZOOMOUT)?;
-    }
+    refine_zoomout(a, b, &mut t, REPAIR_ZOOMOUT)?;
     let (t, cur, rounds, flipped) = symmetry_rounds(a, b, t, &sym)?;
     let mut rep = Repair {
         mirrored_before: h.mirrored,
@@ -395,17 +404,12 @@ fn symmetry_rounds(
     Ok((t, cur, rounds, flipped_all))
 }
 
-/// The network's map, with ZoomOut when `refine`.
-fn network_map(
-    a: &Prepared,
-    b: &Prepared,
-    d: usize,
-    refine: bool,
-) -> Result<(Vec<usize>, PairOutput)> {
+/// The network's map, as the functional map gives it.
+fn network_map(a: &Prepared, b: &Prepared, d: usize) -> Result<(Vec<usize>, PairOutput)> {
     let fm = match_params();
     let o = pair_loss(&a.pair, &b.pair, &a.features, &b.features, d, &fm, None)?;
     let (ka, kb) = (a.data.evals.len(), b.data.evals.len());
-    let mut t = map_from_fmap(
+    let t = map_from_fmap(
         &a.data.evecs,
         a.data.n(),
         ka,
@@ -415,8 +419,5 @@ fn network_map(
         &o.c,
         fm.k,
     )?;
-    if refine {
-        refine_zoomout(a, b, &mut t, ZOOMOUT)?;
-    }
     Ok((t, o))
 }
