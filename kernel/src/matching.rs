@@ -69,7 +69,8 @@ pub const REPAIR_SMOOTH: usize = 20;
 /// How a match is refined after the network's map.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Refinement {
-    /// ZoomOut on every map ([`ZOOMOUT`]).
+    /// ZoomOut ([`ZOOMOUT`]) on the network's map when it looks healthy or its repair is
+    /// dropped (a repaired map gets the repair's own refinement).
     pub zoomout: bool,
     /// The orientation repair of maps whose health report looks broken (module docs).
     pub repair: bool,
