@@ -12,7 +12,7 @@ use duofm::load::load;
 use duofm_kernel::correspondence::{
     geodesic_matrix, parse_vts, self_symmetry, Described, EdgeGraph, SymmetryParams,
 };
-use duofm_kernel::descriptors::{wks, WksParams};
+use duofm_kernel::descriptors::shape_wks;
 use duofm_kernel::fmap::PairShape;
 use duofm_kernel::matching::match_params;
 use duofm_kernel::precompute::precompute;
@@ -60,7 +60,7 @@ fn tosca_symmetries_land_near_the_mirror_points() {
         let (vts, sym) = (vts_of(".vts"), vts_of(".sym.vts"));
         let d = precompute(&l.mesh, 128, 0).unwrap();
         let pair = PairShape::new(&d.evecs, &d.evals, &d.mass, Vec::new(), &[], &fm).unwrap();
-        let f = wks(&d.evals, &d.evecs, d.n(), &WksParams::default()).unwrap();
+        let f = shape_wks(&d).unwrap();
         let shape = Described {
             data: &d,
             pair: &pair,

@@ -32,7 +32,7 @@ use crate::correspondence::{
     descriptor_map, low_pass, map_from_fmap, map_health, repair_with_symmetry, self_symmetry,
     vertex_orientation, zoomout, Described, MapHealth, SymmetryParams,
 };
-use crate::descriptors::{wks, WksParams};
+use crate::descriptors::shape_wks;
 use crate::fmap::{pair_loss, FmapParams, PairOutput, PairShape};
 use crate::io::shape_npz::ShapeData;
 use crate::nn::{DiffusionNet, Mode, ShapeInput, Tape};
@@ -186,10 +186,7 @@ pub fn network_features(
         &data.grad_x,
         &data.grad_y,
     )?;
-    let w: Vec<f32> = wks(&data.evals, &data.evecs, n, &WksParams::default())?
-        .iter()
-        .map(|&v| v as f32)
-        .collect();
+    let w: Vec<f32> = shape_wks(data)?.iter().map(|&v| v as f32).collect();
     if net.config.c_in * n != w.len() {
         return Err(Error::InvalidParameter {
             what: "the model's input channels differ from the WKS width",
@@ -294,24 +291,14 @@ fn repair_map(
     let (sym, d) = {
         let p = SymmetryParams::default();
         let fm = match_params();
-        let fb = wks(
-            &b.data.evals,
-            &b.data.evecs,
-            b.data.n(),
-            &WksParams::default(),
-        )?;
+        let fb = shape_wks(&b.data)?;
         let db = Described {
             data: &b.data,
             pair: &b.pair,
             wks: &fb,
         };
         let sym = self_symmetry(db, &fm, &p)?;
-        let fa = wks(
-            &a.data.evals,
-            &a.data.evecs,
-            a.data.n(),
-            &WksParams::default(),
-        )?;
+        let fa = shape_wks(&a.data)?;
         let da = Described {
             data: &a.data,
             pair: &a.pair,

@@ -188,7 +188,7 @@ pub fn descriptor_map(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::descriptors::{wks, WksParams};
+    use crate::descriptors::shape_wks;
     use crate::matching::match_params;
     use crate::mesh::normalize_unit_area;
     use crate::mesh::shapes::demo_pair;
@@ -205,7 +205,7 @@ mod tests {
         let side = |m: &crate::mesh::TriMesh| {
             let d = precompute(m, 128, 0).unwrap();
             let p = PairShape::new(&d.evecs, &d.evals, &d.mass, Vec::new(), &[], &fm).unwrap();
-            let f = wks(&d.evals, &d.evecs, d.n(), &WksParams::default()).unwrap();
+            let f = shape_wks(&d).unwrap();
             (d, p, f)
         };
         let ((da, pa, fa), (db, pb, fb)) = (side(&a), side(&b));

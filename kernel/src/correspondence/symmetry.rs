@@ -81,7 +81,7 @@ pub fn self_symmetry(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::descriptors::{wks, WksParams};
+    use crate::descriptors::shape_wks;
     use crate::fmap::PairShape;
     use crate::mesh::normalize_unit_area;
     use crate::mesh::shapes::{mirror_vertices, symmetric_blob};
@@ -96,7 +96,7 @@ mod tests {
         let fm = crate::matching::match_params();
         let pair =
             PairShape::new(&data.evecs, &data.evals, &data.mass, Vec::new(), &[], &fm).unwrap();
-        let f = wks(&data.evals, &data.evecs, data.n(), &WksParams::default()).unwrap();
+        let f = shape_wks(&data).unwrap();
         let shape = Described {
             data: &data,
             pair: &pair,

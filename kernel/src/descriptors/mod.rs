@@ -9,4 +9,4 @@ pub mod orientation;
 pub mod wks;
 
 pub use orientation::{orientation_descriptors, OrientationParams};
-pub use wks::{wks, WksParams};
+pub use wks::{shape_wks, wks, WksParams};

@@ -14,6 +14,7 @@ use alloc::vec::Vec;
 
 use crate::dense::{gemm, gemm_req, MatMut, MatRef};
 use crate::error::{Error, Result};
+use crate::io::shape_npz::ShapeData;
 
 /// WKS settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,6 +32,12 @@ impl Default for WksParams {
             min_eval: 1e-5,
         }
     }
+}
+
+/// The WKS of a precomputed shape with the default settings (the network's input and the
+/// descriptors of the repair's solves): [`wks`] on its spectrum.
+pub fn shape_wks(d: &ShapeData) -> Result<Vec<f64>> {
+    wks(&d.evals, &d.evecs, d.n(), &WksParams::default())
 }
 
 /// The WKS of every vertex: `n × E`, row-major. `evecs` is `n × k` row-major.
