@@ -170,15 +170,8 @@ enum Command {
         /// Also write B as a PLY coloured by the colours of A it is matched to.
         #[arg(long)]
         color_out: Option<PathBuf>,
-        /// Refine the network's map with ZoomOut (30 → 100 eigenvectors, step 3); a map its
-        /// health report flags goes through the repair instead, as without this flag.
-        #[arg(long)]
-        zoomout: bool,
-        /// Hand over the network's map as it is, even when its health report says it looks
-        /// mirrored or torn (by default such a map is repaired through the target's
-        /// symmetry and refined by ZoomOut).
-        #[arg(long)]
-        no_repair: bool,
+        #[command(flatten)]
+        refine: RefineArgs,
         #[command(flatten)]
         adapt: AdaptArgs,
         /// Print the result and the map's health report as JSON on stdout.
@@ -206,12 +199,8 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
-        /// Refine each map with ZoomOut.
-        #[arg(long)]
-        zoomout: bool,
-        /// Score the network's maps as they are (no orientation repair of broken maps).
-        #[arg(long)]
-        no_repair: bool,
+        #[command(flatten)]
+        refine: RefineArgs,
         #[command(flatten)]
         adapt: AdaptArgs,
         /// Cache folder for the precomputations (default: $XDG_CACHE_HOME/duofm, else
@@ -241,12 +230,8 @@ enum Command {
         /// Model weights; default: the shipped model.
         #[arg(long)]
         model: Option<PathBuf>,
-        /// Refine the network's maps with ZoomOut (flagged maps go through the repair instead).
-        #[arg(long)]
-        zoomout: bool,
-        /// No orientation repair of a broken map.
-        #[arg(long)]
-        no_repair: bool,
+        #[command(flatten)]
+        refine: RefineArgs,
     },
     /// Write the project's generated demo mesh (an asymmetric bumpy ellipsoid).
     DemoMesh {
@@ -259,11 +244,31 @@ enum Command {
     },
 }
 
-/// The refinement of `--zoomout` and `--no-repair`.
-fn refinement(zoomout: bool, no_repair: bool) -> duofm_kernel::matching::Refinement {
-    duofm_kernel::matching::Refinement {
-        zoomout,
-        repair: !no_repair,
+/// How the network's map is refined: `--no-zoomout` and `--no-repair` (both on by default).
+#[derive(clap::Args, Debug)]
+struct RefineArgs {
+    /// Refine a healthy map with ZoomOut (30 → 100 eigenvectors, step 3): the default,
+    /// accepted for scripts written when it was not.
+    #[arg(long, conflicts_with = "no_zoomout")]
+    zoomout: bool,
+    /// Hand over a healthy map as the network gives it, without ZoomOut (about a second
+    /// faster on a 5 000-vertex pair; a flagged map still goes through the repair).
+    #[arg(long)]
+    no_zoomout: bool,
+    /// No orientation repair, even when the network's map's health report says it looks
+    /// mirrored or torn (by default such a map is repaired through the target's symmetry);
+    /// with `--no-zoomout` too, the network's map is handed over as it is.
+    #[arg(long)]
+    no_repair: bool,
+}
+
+impl RefineArgs {
+    /// The kernel's refinement these flags ask for.
+    fn refinement(&self) -> duofm_kernel::matching::Refinement {
+        duofm_kernel::matching::Refinement {
+            zoomout: self.zoomout || !self.no_zoomout,
+            repair: !self.no_repair,
+        }
     }
 }
 
@@ -319,14 +324,8 @@ fn main() -> ExitCode {
             out_dir,
             level,
             model,
-            zoomout,
-            no_repair,
-        } => cmd::demo(
-            &out_dir,
-            level,
-            model.as_deref(),
-            refinement(zoomout, no_repair),
-        ),
+            refine,
+        } => cmd::demo(&out_dir, level, model.as_deref(), refine.refinement()),
         Command::Features {
             shape,
             model,
@@ -340,8 +339,7 @@ fn main() -> ExitCode {
             model,
             out,
             color_out,
-            zoomout,
-            no_repair,
+            refine,
             adapt,
             json,
             working_vertices,
@@ -352,7 +350,7 @@ fn main() -> ExitCode {
             &cmd::MatchOptions {
                 model: model.as_deref(),
                 color_out: color_out.as_deref(),
-                refine: refinement(zoomout, no_repair),
+                refine: refine.refinement(),
                 adapt: adapt.options(),
                 json,
                 working: working_vertices,
@@ -364,8 +362,7 @@ fn main() -> ExitCode {
             pairs,
             model,
             json,
-            zoomout,
-            no_repair,
+            refine,
             adapt,
             cache,
         } => cmd::eval(cmd::EvalArgs {
@@ -374,7 +371,7 @@ fn main() -> ExitCode {
             pairs,
             model,
             json,
-            refine: refinement(zoomout, no_repair),
+            refine: refine.refinement(),
             adapt: adapt.options(),
             cache,
         }),

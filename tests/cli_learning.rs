@@ -501,7 +501,7 @@ fn every_match_reports_its_health() {
     assert!(r["rounds"].as_u64().is_some(), "{h}");
     assert!(r["applied"].as_bool().is_some(), "{h}");
     assert!(err.contains("repair"), "{err}");
-    // The raw map (`--no-repair`) is flagged, with one warning line per figure.
+    // The raw map (`--no-repair --no-zoomout`) is flagged, with one warning line per figure.
     let raw = d.join("raw.txt");
     let o = duofm(&[
         "match",
@@ -513,6 +513,7 @@ fn every_match_reports_its_health() {
         "--model",
         s(&init),
         "--no-repair",
+        "--no-zoomout",
     ]);
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -663,8 +664,9 @@ fn demo_matches_its_default_pair_closely() {
 #[test]
 fn the_repair_is_decided_on_the_networks_own_map() {
     // The health report that decides on the repair is the network's map's, before any
-    // ZoomOut: a flagged pair gets the same repaired map with or without `--zoomout`, and
-    // a healthy one the refined network map, whatever the repair setting.
+    // ZoomOut: a flagged pair gets the same repaired map with or without `--no-zoomout`,
+    // and a healthy one the refined network map (the default, also asked by `--zoomout`),
+    // whatever the repair setting.
     let d = dir("decided");
     ok(&duofm(&["demo", "--out-dir", s(&d)]));
     let run = |a: &Path, b: &Path, name: &str, extra: &[&str]| {
@@ -677,26 +679,28 @@ fn the_repair_is_decided_on_the_networks_own_map() {
         (read_map(&map), out["health"]["repair"].clone())
     };
     let (a, b) = (d.join("demo_a.off"), d.join("demo_b.off"));
-    let (plain, rp) = run(&a, &b, "plain", &[]);
-    let (zoomed, rz) = run(&a, &b, "zoomed", &["--zoomout"]);
+    let (plain, rp) = run(&a, &b, "plain", &["--no-zoomout"]);
+    let (zoomed, rz) = run(&a, &b, "zoomed", &[]);
     assert_eq!(
         rp["applied"], true,
         "the bundled pair's map is repaired: {rp}"
     );
     assert_eq!(rp, rz);
-    assert!(plain == zoomed, "--zoomout changed the repaired map");
+    assert!(plain == zoomed, "ZoomOut changed the repaired map");
     let Some(data) = common::data_dir() else {
         return;
     };
     let f = data.join("FAUST_r/shapes_test");
     let (a, b) = (f.join("tr_reg_080.off"), f.join("tr_reg_081.off"));
-    let (raw, r0) = run(&a, &b, "raw", &[]);
-    let (zoomed, rz) = run(&a, &b, "healthy-zoomed", &["--zoomout"]);
-    let (bare, _) = run(&a, &b, "healthy-bare", &["--zoomout", "--no-repair"]);
+    let (raw, r0) = run(&a, &b, "raw", &["--no-zoomout"]);
+    let (zoomed, rz) = run(&a, &b, "healthy-zoomed", &[]);
+    let (asked, _) = run(&a, &b, "healthy-asked", &["--zoomout"]);
+    let (bare, _) = run(&a, &b, "healthy-bare", &["--no-repair"]);
     assert!(
         r0.is_null() && rz.is_null(),
         "080 → 081 looks healthy: {r0}"
     );
     assert!(zoomed == bare, "the repair touched a healthy map");
-    assert!(zoomed != raw, "--zoomout left the map as it was");
+    assert!(zoomed == asked, "--zoomout is not the default");
+    assert!(zoomed != raw, "ZoomOut left the map as it was");
 }

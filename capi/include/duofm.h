@@ -276,7 +276,7 @@ int duofm_features(const duofm_model *model, const duofm_shape *shape, float *ou
 /** What `duofm match`'s flags set. Initialise with duofm_match_options_init, then change
     fields. */
 typedef struct duofm_match_options {
-    /** Nonzero: refine the map with ZoomOut (`--zoomout`). Default 0. */
+    /** Nonzero: refine a healthy map with ZoomOut (0: `--no-zoomout`). Default 1. */
     int zoomout;
     /** Meshes with more than 10x this many vertices are simplified to it, matched and
         the map lifted back (`--working-vertices`). Default 5000; 0: never simplify;
@@ -303,7 +303,7 @@ typedef struct duofm_health {
     name is the function's.) */
 typedef struct duofm_match_result duofm_match_result;
 
-/** Fills *options with the defaults (zoomout 0, working_vertices 5000). */
+/** Fills *options with the defaults (zoomout 1, working_vertices 5000). */
 int duofm_match_options_init(duofm_match_options *options);
 
 /** Matches mesh a to mesh b as `duofm match A B` does: the same map, bit for bit.

@@ -15,7 +15,7 @@ use std::ffi::{c_char, c_int};
 #[repr(C)]
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub struct MatchOptions {
-    /// Nonzero: refine with ZoomOut (`--zoomout`). Default 0.
+    /// Nonzero: refine a healthy map with ZoomOut (0: `--no-zoomout`). Default 1.
     pub zoomout: c_int,
     /// The working resolution (`--working-vertices`; 0: always the full meshes). Default
     /// 5000.
@@ -25,7 +25,7 @@ pub struct MatchOptions {
 impl Default for MatchOptions {
     fn default() -> Self {
         MatchOptions {
-            zoomout: 0,
+            zoomout: 1,
             working_vertices: WORKING_VERTICES,
         }
     }

@@ -504,5 +504,5 @@ fn panics_become_a_status_and_names_are_static() {
     // SAFETY: a writable struct.
     assert_eq!(unsafe { duofm_match_options_init(&mut o) }, 0);
     assert_eq!(o, MatchOptions::default());
-    assert_eq!(o.working_vertices, 5000);
+    assert_eq!((o.zoomout, o.working_vertices), (1, 5000));
 }

@@ -24,8 +24,8 @@
 //! more edges and its health report is better ([`repair_score`]), which is the case where
 //! the network, off its training set, tore the map apart. The map handed over gets a last
 //! ZoomOut on the whole spectrum ([`REPAIR_FINAL_ZOOMOUT`]). A map that looks healthy, or a
-//! pair above [`REPAIR_MAX_VERTICES`], is returned as the network gives it (refined by
-//! [`ZOOMOUT`] when asked).
+//! pair above [`REPAIR_MAX_VERTICES`], is refined by [`ZOOMOUT`] (the default; off, it is
+//! returned as the network gives it).
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
@@ -77,10 +77,10 @@ pub struct Refinement {
 }
 
 impl Default for Refinement {
-    /// The default match: no ZoomOut on healthy maps, repair of broken ones.
+    /// The default match: ZoomOut on healthy maps, repair of broken ones.
     fn default() -> Self {
         Refinement {
-            zoomout: false,
+            zoomout: true,
             repair: true,
         }
     }

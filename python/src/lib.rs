@@ -215,7 +215,7 @@ impl Model {
 /// Matches mesh A to mesh B as `duofm match` does: one `uint32` vertex of B per vertex of
 /// A (as given), the health report as JSON, and the working resolutions.
 #[pyfunction]
-#[pyo3(signature = (model, a_vertices, a_faces, b_vertices, b_faces, zoomout = false,
+#[pyo3(signature = (model, a_vertices, a_faces, b_vertices, b_faces, zoomout = true,
                     working_vertices = WORKING_VERTICES, names = ("A".to_string(), "B".to_string()),
                     repair = true, adapt = (0, duofm::adapt::ADAPT_LR, duofm::adapt::ADAPT_SEED)))]
 #[allow(clippy::too_many_arguments)]

@@ -87,10 +87,10 @@ def test_match_options_reach_the_pipeline(demo_pair, duofm_bin, tmp_path):
     m = duofm.match(a, b, adapt=2)
     assert np.array_equal(m.map.astype(np.int64), cli)
     # The network's map of the default pair is flagged: by default the repair replaces it,
-    # and `repair=False` hands it over as it is, with its warnings.
+    # and `repair=False, zoomout=False` hands it over as it is, with its warnings.
     fixed = duofm.match(a, b)
     assert fixed.health["repair"] is not None and fixed.health["repair"]["applied"]
-    raw = duofm.match(a, b, repair=False)
+    raw = duofm.match(a, b, repair=False, zoomout=False)
     assert raw.health["repair"] is None and not raw.health["ok"]
     assert not np.array_equal(raw.map, fixed.map)
 

@@ -101,11 +101,14 @@ vg() {
   echo "  $name: exit status $rc as expected ($((SECONDS - t0)) s)"
 }
 
-echo "== capi: valgrind, the level-3 default pair (shared and static library)"
+# The whole match under valgrind takes minutes: it runs on the shared library only (the
+# static one is built from the same objects, and its map was compared above; its
+# spectrum and error paths run under valgrind below).
+echo "== capi: valgrind, the level-3 default pair (shared library)"
 "$DUOFM" demo --level 3 --out-dir "$TMP/small" >/dev/null 2>&1
 "$DUOFM" match "$TMP/small/demo_a.off" "$TMP/small/demo_b.off" --out "$TMP/small_cli.txt" \
   2>/dev/null
-for kind in shared static; do
+for kind in shared; do
   vg "good_$kind" 0 "$TMP/match_$kind" "$TMP/small/demo_a.off" "$TMP/small/demo_b.off" \
     "$TMP/small_$kind.txt"
   cmp "$TMP/small_cli.txt" "$TMP/small_$kind.txt"

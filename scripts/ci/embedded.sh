@@ -61,7 +61,7 @@ echo "the firmware's map equals the native one"
 if [ -n "${DUOFM_BIN:-}" ]; then
   echo "== embedded: the same pair through \`duofm match\`"
   "$HOST" --write-pair "$TMP/pair"
-  "$DUOFM_BIN" match "$TMP/pair/a.ply" "$TMP/pair/b.ply" --out "$TMP/pair/map.txt"
+  "$DUOFM_BIN" match "$TMP/pair/a.ply" "$TMP/pair/b.ply" --no-zoomout --out "$TMP/pair/map.txt"
   "$HOST" --print-map "$TMP/pair/map.txt" >"$TMP/cli.result"
   if ! diff <(grep -Ev '^(vertices|fmap):' "$TMP/native.result") "$TMP/cli.result"; then
     echo "duofm match's map differs from the firmware's" >&2

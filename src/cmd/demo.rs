@@ -1,4 +1,4 @@
-//! `duofm demo [--out-dir DIR] [--level 4] [--model M] [--zoomout] [--no-repair]`: the main job on the
+//! `duofm demo [--out-dir DIR] [--level 4] [--model M] [--no-zoomout] [--no-repair]`: the main job on the
 //! bundled default pair. Writes the project's generated pair (`demo_a.off`, a five-limbed
 //! figure, and `demo_b.off`, the same figure with its limbs turned at their joints, same
 //! connectivity), matches A to B with the

@@ -1,5 +1,5 @@
 //! `duofm eval --shapes DIR --corres DIR [--pairs PAIRS.txt] [--model M] [--json]
-//! [--zoomout] [--no-repair] [--adapt N]`: the benchmark score of digest §5 — for each pair, the mean geodesic error
+//! [--no-zoomout] [--no-repair] [--adapt N]`: the benchmark score of digest §5 — for each pair, the mean geodesic error
 //! over the `.vts` template points on the unit-area target, ×100, and the fraction of
 //! template points sent to the mirror side (`.sym.vts`), then their means over pairs.
 //! Without `--pairs`, all ordered pairs of the folder's shapes are evaluated.

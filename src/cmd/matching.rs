@@ -1,4 +1,4 @@
-//! `duofm match A B [--model M] --out MAP.txt [--color-out B_colored.ply] [--zoomout] [--no-repair]
+//! `duofm match A B [--model M] --out MAP.txt [--color-out B_colored.ply] [--no-zoomout] [--no-repair]
 //! [--json]`.
 //!
 //! Every match comes with its health report (`duofm::report`): printed on stderr, written

@@ -117,9 +117,11 @@ async function matchFiles(page, a, b, timeout = 180000) {
   return { s, r: await result(page), error: await page.textContent('#error') };
 }
 
+// Native `duofm match` with the page's default setting: ZoomOut off (the "refine with
+// ZoomOut" box is unticked), the repair on.
 function nativeMatch(a, b, out) {
   // bash's `times` gives the child's CPU time (user, system) on its second line.
-  const p = spawnSync('bash', ['-c', '"$0" match "$1" "$2" --out "$3" || exit $?; times', DUOFM_BIN, a, b, out], { encoding: 'utf8' });
+  const p = spawnSync('bash', ['-c', '"$0" match "$1" "$2" --no-zoomout --out "$3" || exit $?; times', DUOFM_BIN, a, b, out], { encoding: 'utf8' });
   if (p.status !== 0) throw new Error(`duofm match failed: ${p.stderr}`);
   const m = /total ([\d.]+) s: source ([\d.]+) s, target ([\d.]+) s, map ([\d.]+) s/.exec(p.stderr);
   const sec = (t) => { const x = /(\d+)m([\d.]+)s/.exec(t); return x ? 60 * Number(x[1]) + Number(x[2]) : NaN; };
@@ -366,7 +368,7 @@ async function mainChecks() {
         check('FAUST pair: health report = duofm match\'s, no warning', fh.ok && r.health.ok === true, fh.detail);
         // The coloured target: the page's download against `duofm match --color-out`.
         const natPly = path.join(TMP, 'faust-native.ply');
-        const q = spawnSync(DUOFM_BIN, ['match', fa, fb, '--out', path.join(TMP, 'x.txt'), '--color-out', natPly], { encoding: 'utf8' });
+        const q = spawnSync(DUOFM_BIN, ['match', fa, fb, '--no-zoomout', '--out', path.join(TMP, 'x.txt'), '--color-out', natPly], { encoding: 'utf8' });
         const [dl3] = await Promise.all([page.waitForEvent('download'), page.click('#download-ply')]);
         const same = q.status === 0 && Buffer.compare(fs.readFileSync(await dl3.path()), fs.readFileSync(natPly)) === 0;
         check('FAUST pair: coloured PLY = duofm match --color-out', same, same ? 'byte-identical' : q.stderr);

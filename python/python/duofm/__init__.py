@@ -266,7 +266,7 @@ def match(
     a: MeshLike,
     b: MeshLike,
     model: Optional[Model] = None,
-    zoomout: bool = False,
+    zoomout: bool = True,
     working_vertices: int = WORKING_VERTICES,
     repair: bool = True,
     adapt: int = 0,
@@ -276,7 +276,7 @@ def match(
     """Matches mesh ``a`` to mesh ``b`` as ``duofm match`` does.
 
     ``a`` and ``b`` are file paths or ``(vertices, faces)`` pairs; ``model`` defaults to the
-    shipped model; ``zoomout`` refines the map with ZoomOut; meshes with more than ten times
+    shipped model; ``zoomout`` refines a healthy map with ZoomOut (``False``: ``--no-zoomout``); meshes with more than ten times
     ``working_vertices`` are simplified, matched and the map lifted back (0: never).
     ``repair=False`` hands over the network's map even when its health report looks broken
     (``--no-repair``); ``adapt`` steps of per-pair adaptation run first (``--adapt``, with

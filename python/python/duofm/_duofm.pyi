@@ -35,7 +35,7 @@ def match_pair(
     a_faces: bytes,
     b_vertices: bytes,
     b_faces: bytes,
-    zoomout: bool = False,
+    zoomout: bool = True,
     working_vertices: int = ...,
     names: Tuple[str, str] = ("A", "B"),
     repair: bool = True,
