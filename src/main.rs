@@ -247,7 +247,7 @@ enum Command {
 /// How the network's map is refined: `--no-zoomout` and `--no-repair` (both on by default).
 #[derive(clap::Args, Debug)]
 struct RefineArgs {
-    /// Refine a healthy map with ZoomOut (30 → 100 eigenvectors, step 3): the default,
+    /// Refine a healthy map with ZoomOut (30 → 128 eigenvectors, step 4): the default,
     /// accepted for scripts written when it was not.
     #[arg(long, conflicts_with = "no_zoomout")]
     zoomout: bool,

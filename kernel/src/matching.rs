@@ -23,9 +23,9 @@
 //! repaired the same way, is the second candidate: it is returned instead when it tears no
 //! more edges and its health report is better ([`repair_score`]), which is the case where
 //! the network, off its training set, tore the map apart. The map handed over gets a last
-//! ZoomOut on the whole spectrum ([`REPAIR_FINAL_ZOOMOUT`]). A map that looks healthy, or a
-//! pair above [`REPAIR_MAX_VERTICES`], is refined by [`ZOOMOUT`] (the default; off, it is
-//! returned as the network gives it).
+//! ZoomOut on the whole spectrum ([`ZOOMOUT`]). A map that looks healthy, or a pair above
+//! [`REPAIR_MAX_VERTICES`], is refined by the same ZoomOut (the default; off, it is returned
+//! as the network gives it).
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
@@ -40,22 +40,20 @@ use crate::{Error, Result};
 use alloc::vec;
 use alloc::vec::Vec;
 
-/// ZoomOut settings of a refined match `(k_init, k_final, step)`: the DUO-FM reference's
-/// commented-out variant.
-pub const ZOOMOUT: (usize, usize, usize) = (30, 100, 3);
+/// ZoomOut settings of the map handed over `(k_init, k_final, step)`, healthy or repaired:
+/// from the map layer's size to the whole precomputed spectrum (128 eigenvectors, capped by
+/// both spectra). Against `(30, 100, 3)` (pyFM's defaults and the DUO-FM reference's
+/// commented-out variant) it took 142 healthy TOSCA_r maps from 2.33 to 2.21 (85 better by
+/// more than 0.1, 6 worse) and 48 repaired ones from 4.73 to 4.53.
+pub const ZOOMOUT: (usize, usize, usize) = (30, 128, 4);
 
 /// Rounds of the orientation repair at most (each: flip the mirrored part, then ZoomOut).
 pub const REPAIR_ROUNDS: usize = 2;
 
-/// ZoomOut settings inside the repair `(k_init, k_final, step)`: [`ZOOMOUT`]'s sizes in
-/// coarser steps (a third of the nearest-neighbour searches).
+/// ZoomOut settings inside the repair `(k_init, k_final, step)`, between its rounds: 30 → 100
+/// in coarse steps (few nearest-neighbour searches). The map the repair hands over gets
+/// [`ZOOMOUT`] last (on 48 repaired TOSCA_r pairs: 5.01 without it, 4.53 with it).
 pub const REPAIR_ZOOMOUT: (usize, usize, usize) = (30, 100, 10);
-
-/// The last ZoomOut of a map the repair hands over `(k_init, k_final, step)`: from the map
-/// layer's size to the whole precomputed spectrum (128 eigenvectors, capped by both spectra).
-/// On 48 repaired TOSCA_r pairs it took the mean error from 5.01 to 4.53 (40 pairs better by
-/// more than 0.1, 5 worse), against 4.73 for [`ZOOMOUT`]'s settings.
-pub const REPAIR_FINAL_ZOOMOUT: (usize, usize, usize) = (30, 128, 4);
 
 /// The repair runs only when both working meshes have at most this many vertices: its
 /// ZoomOut searches all target vertices for every source vertex (quadratic), which takes
@@ -326,7 +324,7 @@ fn repair_map(
     let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, &sym)?;
     // The map handed over gets its last ZoomOut, on the whole spectrum.
     let finish = |mut t: Vec<usize>, rep: Repair| -> Result<(Vec<usize>, Repair)> {
-        refine_zoomout(a, b, &mut t, REPAIR_FINAL_ZOOMOUT)?;
+        refine_zoomout(a, b, &mut t, ZOOMOUT)?;
         let mirrored_after = health(a, b, &t)?.mirrored;
         Ok((
             t,

@@ -407,7 +407,7 @@ pub struct MatchResult {
     health: String,
 }
 
-/// Solves `T₁₂` as `duofm match` does (`refine`: ZoomOut 30 → 100, step 3): one target
+/// Solves `T₁₂` as `duofm match` does (`refine`: ZoomOut 30 → 128, step 4): one target
 /// file vertex per source file vertex.
 #[wasm_bindgen]
 pub fn match_shapes(
