@@ -704,3 +704,27 @@ fn the_repair_is_decided_on_the_networks_own_map() {
     assert!(zoomed == asked, "--zoomout is not the default");
     assert!(zoomed != raw, "ZoomOut left the map as it was");
 }
+
+#[test]
+fn pairs_above_the_refinement_limit_get_the_networks_map() {
+    // Above `matching::REFINE_MAX_VERTICES` (10 000 working vertices) ZoomOut is quadratic
+    // (45 s at 28k): the default hands over the network's map, as `--no-zoomout` does.
+    let d = dir("refine_limit");
+    ok(&duofm(&["demo", "--level", "5", "--out-dir", s(&d)]));
+    let (a, b) = (d.join("demo_a.off"), d.join("demo_b.off"));
+    let run = |name: &str, extra: &[&str]| {
+        let map = d.join(format!("{name}.txt"));
+        let mut args = vec!["match", s(&a), s(&b), "--out", s(&map), "--json"];
+        args.extend(extra);
+        let o = duofm(&args);
+        ok(&o);
+        let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(out["working_vertices"][0], 10242, "{out}");
+        assert!(out["health"]["repair"].is_null(), "{out}");
+        read_map(&map)
+    };
+    assert!(
+        run("default", &[]) == run("bare", &["--no-zoomout"]),
+        "ZoomOut ran on a pair above the limit"
+    );
+}

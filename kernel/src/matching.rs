@@ -23,9 +23,9 @@
 //! repaired the same way, is the second candidate: it is returned instead when it tears no
 //! more edges and its health report is better ([`repair_score`]), which is the case where
 //! the network, off its training set, tore the map apart. The map handed over gets a last
-//! ZoomOut on the whole spectrum ([`ZOOMOUT`]). A map that looks healthy, or a pair above
-//! [`REPAIR_MAX_VERTICES`], is refined by the same ZoomOut (the default; off, it is returned
-//! as the network gives it).
+//! ZoomOut on the whole spectrum ([`ZOOMOUT`]). A map that looks healthy is refined by the
+//! same ZoomOut (the default; off, it is returned as the network gives it). A pair above
+//! [`REFINE_MAX_VERTICES`] gets the network's map: neither the repair nor ZoomOut runs.
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
@@ -55,10 +55,12 @@ pub const REPAIR_ROUNDS: usize = 2;
 /// [`ZOOMOUT`] last (on 48 repaired TOSCA_r pairs: 5.01 without it, 4.53 with it).
 pub const REPAIR_ZOOMOUT: (usize, usize, usize) = (30, 100, 10);
 
-/// The repair runs only when both working meshes have at most this many vertices: its
-/// ZoomOut searches all target vertices for every source vertex (quadratic), which takes
-/// seconds at 5 000 vertices and minutes at 50 000. Larger pairs get the network's map.
-pub const REPAIR_MAX_VERTICES: usize = 10_000;
+/// The repair and ZoomOut run only when both working meshes have at most this many
+/// vertices: ZoomOut searches all target vertices for every source vertex (quadratic), which
+/// takes seconds at 5 000 vertices and minutes at 50 000 (45 s for TOSCA's 28k cat pair on
+/// two cores, against 1.5 s for the whole match without it). Larger pairs get the network's
+/// map, whatever the [`Refinement`].
+pub const REFINE_MAX_VERTICES: usize = 10_000;
 
 /// Eigenfunctions the per-vertex orientation is smoothed on before the mirrored part is
 /// chosen (`correspondence::orientation_repair`).
@@ -68,7 +70,8 @@ pub const REPAIR_SMOOTH: usize = 20;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Refinement {
     /// ZoomOut ([`ZOOMOUT`]) on the network's map when it looks healthy or its repair is
-    /// dropped (a repaired map gets the repair's own refinement).
+    /// dropped (a repaired map gets the repair's own refinement), up to
+    /// [`REFINE_MAX_VERTICES`].
     pub zoomout: bool,
     /// The orientation repair of maps whose health report looks broken (module docs).
     pub repair: bool,
@@ -215,7 +218,8 @@ pub fn vertex_map_and_fmap(
 /// [`vertex_map_and_fmap`] with its refinement chosen, and what the repair did (`None`
 /// when it did not run: repair off, or a map that looks healthy).
 ///
-/// The health report that decides on the repair is always the network's map's, before any
+/// Above [`REFINE_MAX_VERTICES`] the network's map is handed over as it is. Below, the
+/// health report that decides on the repair is always the network's map's, before any
 /// ZoomOut: a map that looks healthy is handed over (refined when `r.zoomout`), one that looks
 /// broken goes through the repair whether or not ZoomOut was asked for (the repair refines
 /// its candidates itself), and when the repair is dropped the network's map is handed over,
@@ -227,7 +231,10 @@ pub fn vertex_map_refined(
     r: Refinement,
 ) -> Result<(Vec<usize>, PairOutput, Option<Repair>)> {
     let (mut t, o) = network_map(a, b, d)?;
-    if r.repair && a.data.n().max(b.data.n()) <= REPAIR_MAX_VERTICES {
+    if a.data.n().max(b.data.n()) > REFINE_MAX_VERTICES {
+        return Ok((t, o, None));
+    }
+    if r.repair {
         let h = health(a, b, &t)?;
         if h.looks_broken(a.data.n(), b.data.n()) {
             let (mut t, rep) = repair_map(a, b, t, h)?;

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # FAUST_r test pairs subdivided LEVEL times (default 2: about 80k vertices), matched by
-# `duofm match` (simplified to the working resolution and lifted back) and scored with
+# `duofm match --no-zoomout` (FLAGS overrides it; simplified to the working resolution and
+# lifted back) and scored with
 # scripts/eval/score_fine_maps.py on the original targets: one line per pair,
 # "SOURCE TARGET mean worst points". Compare with `duofm eval` on the 5k originals.
 #
@@ -21,7 +22,7 @@ for pr in "${PAIRS[@]}"; do
 done
 for pr in "${PAIRS[@]}"; do
   set -- $pr
-  ./target/release/duofm match "$OUT/$1.off" "$OUT/$2.off" --out "$OUT/map_$1_$2.txt" 2> /dev/null
+  ./target/release/duofm match "$OUT/$1.off" "$OUT/$2.off" ${FLAGS:---no-zoomout} --out "$OUT/map_$1_$2.txt" 2> /dev/null
   echo "$1 $2 $($P scripts/eval/score_fine_maps.py vts "$D/shapes_test/tr_reg_$2.off" "$OUT/$2.off" \
     "$OUT/map_$1_$2.txt" "$D/corres/tr_reg_$1.vts" "$D/corres/tr_reg_$2.vts")"
 done
