@@ -721,6 +721,7 @@ fn pairs_above_the_refinement_limit_get_the_networks_map() {
         let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(out["working_vertices"][0], 10242, "{out}");
         assert!(out["health"]["repair"].is_null(), "{out}");
+        assert_eq!(out["zoomout"], false, "{out}");
         read_map(&map)
     };
     assert!(

@@ -112,16 +112,18 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
     std::fs::write(&health_path, report.to_json() + "\n")
         .map_err(|e| format!("cannot write {}: {e}", health_path.display()))?;
     let total = t0.elapsed().as_secs_f64();
+    let (wa, wb) = (sa.prepared.data.n(), sb.prepared.data.n());
+    // ZoomOut runs only up to the refinement limit (`matching::REFINE_MAX_VERTICES`).
+    let zoomed = refine.zoomout && wa.max(wb) <= duofm_kernel::matching::REFINE_MAX_VERTICES;
     eprintln!(
         "duofm: matched {} ({} vertices) -> {} ({} vertices){}: {} (total {total:.2} s: source {ta:.2} s, target {tb:.2} s, map {tmap:.2} s)",
         a.display(),
         la.read.mesh.n_vertices(),
         b.display(),
         lb.read.mesh.n_vertices(),
-        if refine.zoomout { " with ZoomOut" } else { "" },
+        if zoomed { " with ZoomOut" } else { "" },
         out.display(),
     );
-    let (wa, wb) = (sa.prepared.data.n(), sb.prepared.data.n());
     if sa.simplified.is_some() || sb.simplified.is_some() {
         eprintln!(
             "duofm: matched at the working resolution ({wa} and {wb} vertices; simplified and lifted back)"
@@ -137,7 +139,7 @@ pub fn match_meshes(a: &Path, b: &Path, out: &Path, o: &MatchOptions) -> Result<
             duofm::report::json_string(&out.display().to_string()),
             la.read.mesh.n_vertices(),
             lb.read.mesh.n_vertices(),
-            refine.zoomout,
+            zoomed,
             report.to_json()
         );
     }

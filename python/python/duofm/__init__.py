@@ -276,8 +276,9 @@ def match(
     """Matches mesh ``a`` to mesh ``b`` as ``duofm match`` does.
 
     ``a`` and ``b`` are file paths or ``(vertices, faces)`` pairs; ``model`` defaults to the
-    shipped model; ``zoomout`` refines a healthy map with ZoomOut (``False``: ``--no-zoomout``); meshes with more than ten times
-    ``working_vertices`` are simplified, matched and the map lifted back (0: never).
+    shipped model; ``zoomout`` refines a healthy map with ZoomOut (``False``: ``--no-zoomout``);
+    meshes with more than ten times ``working_vertices`` are simplified, matched and the map
+    lifted back (0: never).
     ``repair=False`` hands over the network's map even when its health report looks broken
     (``--no-repair``); ``adapt`` steps of per-pair adaptation run first (``--adapt``, with
     ``adapt_lr`` and ``adapt_seed``). ``health["repair"]`` says what the repair did.
