@@ -706,6 +706,40 @@ fn the_repair_is_decided_on_the_networks_own_map() {
 }
 
 #[test]
+fn a_flagged_map_that_zoomout_makes_healthy_is_kept() {
+    // TOSCA_r dog2 → dog7: the network's map is flagged (torn), yet refined by ZoomOut it is
+    // right (3.1). The repair compares its candidates with the network's map refined by the
+    // same ZoomOut, so it keeps that map instead of the descriptor map (10.7, 15 % of the
+    // points on the mirror side), which only the raw network map's health made look better.
+    let Some(data) = common::data_dir() else {
+        return;
+    };
+    let d = dir("flagged_kept");
+    std::fs::create_dir_all(&d).unwrap();
+    let pairs = d.join("pairs.txt");
+    std::fs::write(&pairs, "dog2\tdog7\n").unwrap();
+    let o = duofm(&[
+        "eval",
+        "--shapes",
+        s(&data.join("TOSCA_r/off")),
+        "--corres",
+        s(&data.join("TOSCA_r/corres")),
+        "--pairs",
+        s(&pairs),
+        "--json",
+        "--cache",
+        s(&d.join("cache")),
+    ]);
+    ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let p = &v["pairs"][0];
+    let rep = &p["health"]["repair"];
+    assert_eq!(rep["applied"], false, "{p}");
+    let e = p["error_x100"].as_f64().unwrap();
+    assert!(e < 5.0, "dog2 → dog7: error ×100 {e}");
+}
+
+#[test]
 fn pairs_above_the_refinement_limit_get_the_networks_map() {
     // Above `matching::REFINE_MAX_VERTICES` (10 000 working vertices) ZoomOut is quadratic
     // (45 s at 28k): the default hands over the network's map, as `--no-zoomout` does.

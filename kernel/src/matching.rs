@@ -17,14 +17,17 @@
 //! are reversed is sent back through the target's intrinsic symmetry
 //! (`correspondence::self_symmetry`, `correspondence::orientation_repair`) and refined
 //! again; a round is kept only when it lowers the mirrored share, and the repaired map
-//! replaces the network's only when its mirrored share is smaller and its [`repair_score`]
-//! (which also counts torn edges) is better. The map from descriptors
-//! alone (`correspondence::descriptor_map`: WKS and its orientation fields, no network),
-//! repaired the same way, is the second candidate: it is returned instead when it tears no
-//! more edges and its health report is better ([`repair_score`]), which is the case where
-//! the network, off its training set, tore the map apart. The map handed over gets a last
-//! ZoomOut on the whole spectrum ([`ZOOMOUT`]). A map that looks healthy is refined by the
-//! same ZoomOut (the default; off, it is returned as the network gives it). A pair above
+//! replaces the network's only when its [`repair_score`] (which also counts torn edges) is
+//! better than that of the network's map refined by the same ZoomOut. The map from
+//! descriptors alone (`correspondence::descriptor_map`: WKS and its orientation fields, no
+//! network), repaired the same way, is the second candidate: it is returned instead when it
+//! scores better than the network's candidate and tears no more edges than the network's
+//! map did, as it came or as that candidate, which is the case where the network, off its
+//! training set, tore the map apart. All candidates are compared as refined by the same
+//! ZoomOut ([`REPAIR_ZOOMOUT`]), so a flagged map that ZoomOut alone makes healthy is handed
+//! over as a healthy one is. The map handed over gets a last ZoomOut on the whole spectrum
+//! ([`ZOOMOUT`]). A map that looks healthy is refined by the same ZoomOut (the default; off,
+//! it is returned as the network gives it). A pair above
 //! [`REFINE_MAX_VERTICES`] gets the network's map: neither the repair nor ZoomOut runs.
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
@@ -100,12 +103,14 @@ pub struct Repair {
     /// Source vertices sent through the symmetry in the kept rounds.
     pub flipped: usize,
     /// Whether the map returned is a repaired one: a repair that does not end with a
-    /// smaller mirrored share and a better [`repair_score`] than the network's map is
+    /// better [`repair_score`] than the network's map refined by the same ZoomOut is
     /// dropped, and the network's map returned as it was.
     pub applied: bool,
     /// Whether the map returned is the descriptor map (`correspondence::descriptor_map`,
-    /// repaired the same way) rather than the network's: it is when it tears no more of the
-    /// source's edges (`jumps`) than the network's map and its [`repair_score`] is lower.
+    /// repaired the same way) rather than the network's: it is when its [`repair_score`] is
+    /// lower than the network's candidate's (repaired or not, refined by the same ZoomOut)
+    /// and it tears no more of the source's edges (`jumps`) than the network's map, as it
+    /// came or as that candidate.
     pub from_descriptors: bool,
 }
 
@@ -311,9 +316,12 @@ fn repair_map(
         };
         (sym, descriptor_map(da, db, &fm, &p)?.0)
     };
-    let mut t = raw.clone();
-    refine_zoomout(a, b, &mut t, REPAIR_ZOOMOUT)?;
-    let (t, cur, rounds, flipped) = symmetry_rounds(a, b, t, &sym)?;
+    // Every candidate is compared as refined by the same ZoomOut: the network's map itself,
+    // its repair and the repaired descriptor map.
+    let mut zoomed = raw.clone();
+    refine_zoomout(a, b, &mut zoomed, REPAIR_ZOOMOUT)?;
+    let h0 = health(a, b, &zoomed)?;
+    let (t, cur, rounds, flipped) = symmetry_rounds(a, b, zoomed, &sym)?;
     let mut rep = Repair {
         mirrored_before: h.mirrored,
         mirrored_after: cur.mirrored,
@@ -322,12 +330,13 @@ fn repair_map(
         applied: true,
         from_descriptors: false,
     };
-    // The repaired network map counts only if it is less mirrored and scores better than
-    // the map it started from; then the descriptor map, repaired the same way, replaces
-    // whichever stands if it tears no more than the network's map and scores better still
-    // (score: `mirrored + 10·jumps`).
-    let repaired = cur.mirrored < h.mirrored && repair_score(&cur) < repair_score(&h);
-    let network = if repaired { cur } else { h };
+    // The repaired network map counts only if it scores better than the network's map
+    // refined alone; then the descriptor map, repaired the same way, replaces whichever
+    // stands if it scores better still (score: `mirrored + 10·jumps`) and tears no more
+    // than the network's map, as it came or as it stands.
+    let repaired = rounds > 0 && repair_score(&cur) < repair_score(&h0);
+    let network = if repaired { cur } else { h0 };
+    let tears_at_most = h.jumps.max(network.jumps);
     let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, &sym)?;
     // The map handed over gets its last ZoomOut, on the whole spectrum.
     let finish = |mut t: Vec<usize>, rep: Repair| -> Result<(Vec<usize>, Repair)> {
@@ -341,7 +350,7 @@ fn repair_map(
             },
         ))
     };
-    if dh.jumps <= h.jumps && repair_score(&dh) < repair_score(&network) {
+    if dh.jumps <= tears_at_most && repair_score(&dh) < repair_score(&network) {
         let rep = Repair {
             rounds: d_rounds,
             flipped: d_flipped,
