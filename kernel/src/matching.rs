@@ -72,9 +72,9 @@ pub const REPAIR_SMOOTH: usize = 20;
 /// How a match is refined after the network's map.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Refinement {
-    /// ZoomOut ([`ZOOMOUT`]) on the network's map when it looks healthy or its repair is
-    /// dropped (a repaired map gets the repair's own refinement), up to
-    /// [`REFINE_MAX_VERTICES`].
+    /// ZoomOut ([`ZOOMOUT`]) on the network's map when it looks healthy, up to
+    /// [`REFINE_MAX_VERTICES`] (a flagged map gets the repair's own refinement, whether the
+    /// repair is kept or not).
     pub zoomout: bool,
     /// The orientation repair of maps whose health report looks broken (module docs).
     pub repair: bool,
@@ -104,7 +104,8 @@ pub struct Repair {
     pub flipped: usize,
     /// Whether the map returned is a repaired one: a repair that does not end with a
     /// better [`repair_score`] than the network's map refined by the same ZoomOut is
-    /// dropped, and the network's map returned as it was.
+    /// dropped, and the network's map returned refined by [`ZOOMOUT`] (whatever
+    /// [`Refinement::zoomout`] says: a flagged map is never handed over raw).
     pub applied: bool,
     /// Whether the map returned is the descriptor map (`correspondence::descriptor_map`,
     /// repaired the same way) rather than the network's: it is when its [`repair_score`] is
@@ -227,8 +228,8 @@ pub fn vertex_map_and_fmap(
 /// health report that decides on the repair is always the network's map's, before any
 /// ZoomOut: a map that looks healthy is handed over (refined when `r.zoomout`), one that looks
 /// broken goes through the repair whether or not ZoomOut was asked for (the repair refines
-/// its candidates itself), and when the repair is dropped the network's map is handed over,
-/// refined when `r.zoomout`.
+/// its candidates itself), and when the repair is dropped the network's map is handed over
+/// refined by [`ZOOMOUT`], as it was compared.
 pub fn vertex_map_refined(
     a: &Prepared,
     b: &Prepared,
@@ -242,10 +243,7 @@ pub fn vertex_map_refined(
     if r.repair {
         let h = health(a, b, &t)?;
         if h.looks_broken(a.data.n(), b.data.n()) {
-            let (mut t, rep) = repair_map(a, b, t, h)?;
-            if !rep.applied && r.zoomout {
-                refine_zoomout(a, b, &mut t, ZOOMOUT)?;
-            }
+            let (t, rep) = repair_map(a, b, t, h)?;
             return Ok((t, o, Some(rep)));
         }
     }
@@ -322,7 +320,7 @@ fn repair_map(
     refine_zoomout(a, b, &mut zoomed, REPAIR_ZOOMOUT)?;
     let h0 = health(a, b, &zoomed)?;
     let (t, cur, rounds, flipped) = symmetry_rounds(a, b, zoomed, &sym)?;
-    let mut rep = Repair {
+    let rep = Repair {
         mirrored_before: h.mirrored,
         mirrored_after: cur.mirrored,
         rounds,
@@ -360,9 +358,13 @@ fn repair_map(
         return finish(d, rep);
     }
     if !repaired {
-        rep.applied = false;
-        rep.mirrored_after = h.mirrored;
-        return Ok((raw, rep));
+        // The network's map stands, refined as it was compared: a flagged map is never
+        // handed over raw, with or without `Refinement::zoomout`.
+        let rep = Repair {
+            applied: false,
+            ..rep
+        };
+        return finish(raw, rep);
     }
     finish(t, rep)
 }
