@@ -94,7 +94,7 @@ impl Report {
             self.loss_c
         ) + &match self.repair {
             Some(r) if !r.applied => {
-                "; repair tried, the network's map kept (no repair lowered its mirrored share)"
+                "; repair tried, the network's map kept, refined by ZoomOut (no repaired map scored better)"
                     .to_string()
             }
             Some(r) => format!(
