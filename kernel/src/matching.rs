@@ -319,7 +319,7 @@ fn repair_map(
     let mut zoomed = raw.clone();
     refine_zoomout(a, b, &mut zoomed, REPAIR_ZOOMOUT)?;
     let h0 = health(a, b, &zoomed)?;
-    let (t, cur, rounds, flipped) = symmetry_rounds(a, b, zoomed, &sym)?;
+    let (t, cur, rounds, flipped) = symmetry_rounds(a, b, zoomed, h0, &sym)?;
     let rep = Repair {
         mirrored_before: h.mirrored,
         mirrored_after: cur.mirrored,
@@ -335,7 +335,8 @@ fn repair_map(
     let repaired = rounds > 0 && repair_score(&cur) < repair_score(&h0);
     let network = if repaired { cur } else { h0 };
     let tears_at_most = h.jumps.max(network.jumps);
-    let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, &sym)?;
+    let dh0 = health(a, b, &d)?;
+    let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, dh0, &sym)?;
     // The map handed over gets its last ZoomOut, on the whole spectrum.
     let finish = |mut t: Vec<usize>, rep: Repair| -> Result<(Vec<usize>, Repair)> {
         refine_zoomout(a, b, &mut t, ZOOMOUT)?;
@@ -369,7 +370,7 @@ fn repair_map(
     finish(t, rep)
 }
 
-/// Up to [`REPAIR_ROUNDS`] rounds on a refined map `t`: its reversed part (the per-vertex
+/// Up to [`REPAIR_ROUNDS`] rounds on a refined map `t` of health `cur`: its reversed part (the per-vertex
 /// orientation low-passed on [`REPAIR_SMOOTH`] eigenfunctions) goes through the target's
 /// symmetry `sym` and the map through ZoomOut again; a round is kept only when it lowers the
 /// mirrored share. Returns the map, its health, the rounds kept and the vertices they flipped.
@@ -377,9 +378,9 @@ fn symmetry_rounds(
     a: &Prepared,
     b: &Prepared,
     mut t: Vec<usize>,
+    mut cur: MapHealth,
     sym: &[usize],
 ) -> Result<(Vec<usize>, MapHealth, usize, usize)> {
-    let mut cur = health(a, b, &t)?;
     let (mut rounds, mut flipped_all) = (0, 0);
     let ld = a.data.evals.len();
     for _ in 0..REPAIR_ROUNDS {
