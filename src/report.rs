@@ -97,6 +97,11 @@ impl Report {
                 "; repair tried, the network's map kept, refined by ZoomOut (no repaired map scored better)"
                     .to_string()
             }
+            Some(r) if r.from_reverse => format!(
+                "; repaired: mirrored {:.1} % → {:.1} % (matched the other way, target → source, and turned around: it distorts geodesic distances less)",
+                100.0 * r.mirrored_before,
+                100.0 * r.mirrored_after
+            ),
             Some(r) => format!(
                 "; repaired: mirrored {:.1} % → {:.1} % ({}{} round{} through the target's symmetry, ZoomOut)",
                 100.0 * r.mirrored_before,
@@ -140,13 +145,14 @@ impl Report {
             warnings.join(","),
             match self.repair {
                 Some(r) => format!(
-                    "{{\"applied\":{},\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{},\"from_descriptors\":{}}}",
+                    "{{\"applied\":{},\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{},\"from_descriptors\":{},\"from_reverse\":{}}}",
                     r.applied,
                     num(r.mirrored_before),
                     num(r.mirrored_after),
                     r.rounds,
                     r.flipped,
-                    r.from_descriptors
+                    r.from_descriptors,
+                    r.from_reverse
                 ),
                 None => "null".to_string(),
             }

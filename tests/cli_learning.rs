@@ -740,6 +740,42 @@ fn a_flagged_map_that_zoomout_makes_healthy_is_kept() {
 }
 
 #[test]
+fn a_leg_swap_is_matched_the_other_way() {
+    // TOSCA_r michael12 → michael9: the network swaps the legs (michael9 kicks high) and
+    // twists them, so orientation is kept and neither the symmetry repair nor the descriptor
+    // map helps (35.1); matched michael9 → michael12 it is right. The map still looks broken
+    // after the repair, so the pair is matched the other way and turned around, and that map
+    // distorts geodesic distances less.
+    let Some(data) = common::data_dir() else {
+        return;
+    };
+    let d = dir("leg_swap");
+    std::fs::create_dir_all(&d).unwrap();
+    let pairs = d.join("pairs.txt");
+    std::fs::write(&pairs, "michael12\tmichael9\n").unwrap();
+    let o = duofm(&[
+        "eval",
+        "--shapes",
+        s(&data.join("TOSCA_r/off")),
+        "--corres",
+        s(&data.join("TOSCA_r/corres")),
+        "--pairs",
+        s(&pairs),
+        "--json",
+        "--cache",
+        s(&d.join("cache")),
+    ]);
+    ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let p = &v["pairs"][0];
+    let rep = &p["health"]["repair"];
+    assert_eq!(rep["from_reverse"], true, "{p}");
+    assert_eq!(rep["applied"], true, "{p}");
+    let e = p["error_x100"].as_f64().unwrap();
+    assert!(e < 5.0, "michael12 → michael9: error ×100 {e}");
+}
+
+#[test]
 fn pairs_above_the_refinement_limit_get_the_networks_map() {
     // Above `matching::REFINE_MAX_VERTICES` (10 000 working vertices) ZoomOut is quadratic
     // (45 s at 28k): the default hands over the network's map, as `--no-zoomout` does.

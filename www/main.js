@@ -389,10 +389,12 @@ function showHealth(result, json) {
   // What the orientation repair did to a map that looked broken (null: it did not run).
   const r = h.repair;
   const repaired = !r ? '' : r.applied
-    ? ` The network's map looked mirrored on ${pct(r.mirrored_before)} of the surface; ${r.from_descriptors
-      ? 'it was replaced by the map from descriptors alone (WKS and its orientation), which looked healthier'
-      : 'it was repaired through the target\'s symmetry'}.`
-    : ' The network\'s map looked broken; the orientation repair did not improve it, so it is shown as it was.';
+    ? ` The network's map looked mirrored on ${pct(r.mirrored_before)} of the surface; ${r.from_reverse
+      ? 'it was replaced by the pair matched the other way (target → source) and turned around, which distorts geodesic distances less'
+      : r.from_descriptors
+        ? 'it was replaced by the map from descriptors alone (WKS and its orientation), which looked healthier'
+        : 'it was repaired through the target\'s symmetry'}.`
+    : ' The network\'s map looked broken; the orientation repair did not improve it, so it is shown as it was, refined by ZoomOut.';
   if (h.ok) {
     el.textContent = `Map health (no ground truth needed): ${figures}. Nothing looks wrong.${repaired}`;
   } else {

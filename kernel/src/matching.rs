@@ -26,14 +26,20 @@
 //! training set, tore the map apart. All candidates are compared as refined by the same
 //! ZoomOut ([`REPAIR_ZOOMOUT`]), so a flagged map that ZoomOut alone makes healthy is handed
 //! over as a healthy one is. The map handed over gets a last ZoomOut on the whole spectrum
-//! ([`ZOOMOUT`]). A map that looks healthy is refined by the same ZoomOut (the default; off,
+//! ([`ZOOMOUT`]). When that map still looks broken, the pair is matched the other way
+//! (target → source, the same steps) and turned around (`correspondence::invert_map`); that
+//! map is handed over instead when its geodesic distortion
+//! (`correspondence::geodesic_distortion`: the mean change of geodesic distances, blind to
+//! a mirror image but not to a part sent to the wrong place) is below [`REVERSE_MARGIN`]
+//! times the first one's. A map that looks healthy is refined by the same ZoomOut (the default; off,
 //! it is returned as the network gives it). A pair above
 //! [`REFINE_MAX_VERTICES`] gets the network's map: neither the repair nor ZoomOut runs.
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
-    descriptor_map, low_pass, map_from_fmap, map_health, repair_with_symmetry, self_symmetry,
-    vertex_orientation, zoomout, Described, MapHealth, SymmetryParams,
+    descriptor_map, geodesic_distortion, invert_map, low_pass, map_from_fmap, map_health,
+    repair_with_symmetry, self_symmetry, vertex_orientation, zoomout, Described, EdgeGraph,
+    MapHealth, SymmetryParams,
 };
 use crate::descriptors::shape_wks;
 use crate::fmap::{pair_loss, FmapParams, PairOutput, PairShape};
@@ -64,6 +70,15 @@ pub const REPAIR_ZOOMOUT: (usize, usize, usize) = (30, 100, 10);
 /// two cores, against 1.5 s for the whole match without it). Larger pairs get the network's
 /// map, whatever the [`Refinement`].
 pub const REFINE_MAX_VERTICES: usize = 10_000;
+
+/// A map the repair leaves looking broken is replaced by the pair matched the other way and
+/// turned around only when that one's geodesic distortion is below this share of its own:
+/// a clear margin, so that two maps about as good do not trade places on noise.
+pub const REVERSE_MARGIN: f64 = 0.98;
+
+/// Farthest-point sources of the geodesic distortion that compares the two directions
+/// (`2 ×` this many Dijkstra runs per map).
+pub const DISTORTION_SOURCES: usize = 32;
 
 /// Eigenfunctions the per-vertex orientation is smoothed on before the mirrored part is
 /// chosen (`correspondence::orientation_repair`).
@@ -113,6 +128,11 @@ pub struct Repair {
     /// and it tears no more of the source's edges (`jumps`) than the network's map, as it
     /// came or as that candidate.
     pub from_descriptors: bool,
+    /// Whether the map returned is the pair matched the other way (target → source, the
+    /// same steps) and turned around: it is when the repair left this direction's map looking
+    /// broken and the other one distorts geodesic distances clearly less
+    /// ([`REVERSE_MARGIN`]).
+    pub from_reverse: bool,
 }
 
 /// The figure the repair compares candidate maps by (smaller is better): the mirrored share
@@ -229,8 +249,44 @@ pub fn vertex_map_and_fmap(
 /// ZoomOut: a map that looks healthy is handed over (refined when `r.zoomout`), one that looks
 /// broken goes through the repair whether or not ZoomOut was asked for (the repair refines
 /// its candidates itself), and when the repair is dropped the network's map is handed over
-/// refined by [`ZOOMOUT`], as it was compared.
+/// refined by [`ZOOMOUT`], as it was compared. A map the repair leaves looking broken is
+/// compared with the pair matched the other way (target → source, the same steps) and
+/// turned around (`correspondence::invert_map`): that one is handed over instead when its
+/// geodesic distortion (`correspondence::geodesic_distortion`, [`DISTORTION_SOURCES`]
+/// sources) is below [`REVERSE_MARGIN`] times this one's.
 pub fn vertex_map_refined(
+    a: &Prepared,
+    b: &Prepared,
+    d: usize,
+    r: Refinement,
+) -> Result<(Vec<usize>, PairOutput, Option<Repair>)> {
+    let (t, o, rep) = one_way(a, b, d, r)?;
+    let Some(rep) = rep else {
+        return Ok((t, o, None));
+    };
+    if !health(a, b, &t)?.looks_broken(a.data.n(), b.data.n()) {
+        return Ok((t, o, Some(rep)));
+    }
+    let (back, _, _) = one_way(b, a, d, r)?;
+    let turned = invert_map(&a.data.vertices, &back)?;
+    let ga = EdgeGraph::new(&a.data.vertices, &a.data.faces)?;
+    let gb = EdgeGraph::new(&b.data.vertices, &b.data.faces)?;
+    let here = geodesic_distortion(&ga, &a.data.mass, &gb, &t, DISTORTION_SOURCES)?;
+    let there = geodesic_distortion(&ga, &a.data.mass, &gb, &turned, DISTORTION_SOURCES)?;
+    if there < REVERSE_MARGIN * here {
+        let rep = Repair {
+            mirrored_after: health(a, b, &turned)?.mirrored,
+            applied: true,
+            from_reverse: true,
+            ..rep
+        };
+        return Ok((turned, o, Some(rep)));
+    }
+    Ok((t, o, Some(rep)))
+}
+
+/// One direction of [`vertex_map_refined`]: the network's map, repaired or refined.
+fn one_way(
     a: &Prepared,
     b: &Prepared,
     d: usize,
@@ -327,6 +383,7 @@ fn repair_map(
         flipped,
         applied: true,
         from_descriptors: false,
+        from_reverse: false,
     };
     // The repaired network map counts only if it scores better than the network's map
     // refined alone; then the descriptor map, repaired the same way, replaces whichever

@@ -10,7 +10,8 @@
 //!   lengths), one source at a time into caller memory, or a whole distance matrix;
 //! - [`vts`]: the `.vts` ground-truth files (one 1-based vertex index per template point);
 //! - [`health`]: a map's health without ground truth (orientation kept, coverage,
-//!   continuity);
+//!   continuity); [`distortion`]: how much a map changes geodesic distances;
+//! - [`inverse`]: a map turned around (`T_AB` from `T_BA`);
 //! - [`symmetry`]: a shape's intrinsic reflective symmetry; [`descriptor_map`]: an
 //!   orientation-preserving map between two shapes from descriptors alone;
 //!   [`orientation_repair`]: sending the reversed part of a map through the symmetry;
@@ -23,10 +24,12 @@
 //! matches `vts1[k]` on shape 1 with `vts2[k]` on shape 2 (all 0-based once parsed).
 
 pub mod descriptor_map;
+pub mod distortion;
 pub mod extract;
 pub mod geodesic;
 pub mod geodesic_error;
 pub mod health;
+pub mod inverse;
 pub mod kd_tree;
 pub mod nearest;
 pub mod orientation_repair;
@@ -34,6 +37,7 @@ pub mod symmetry;
 pub mod vts;
 
 pub use descriptor_map::{descriptor_map, Described};
+pub use distortion::geodesic_distortion;
 pub use extract::{map_from_fmap, nearest_rows, zoomout};
 pub use geodesic::{geodesic_distances, geodesic_matrix, DijkstraWork, EdgeGraph};
 pub use geodesic_error::{
@@ -41,6 +45,7 @@ pub use geodesic_error::{
     MirrorReport,
 };
 pub use health::{map_health, MapHealth};
+pub use inverse::invert_map;
 pub use kd_tree::{squared_distance, KdTree, Nearest, DEFAULT_LEAF_SIZE};
 pub use nearest::nearest_exact;
 pub use orientation_repair::{low_pass, repair_with_symmetry, vertex_orientation};
