@@ -113,9 +113,11 @@ pub struct Repair {
     pub mirrored_before: f64,
     /// Mirrored share of the map returned.
     pub mirrored_after: f64,
-    /// Rounds kept (0: ZoomOut alone was best).
+    /// Rounds kept (0: ZoomOut alone was best); with [`Repair::from_reverse`], those of
+    /// the repair the other way.
     pub rounds: usize,
-    /// Source vertices sent through the symmetry in the kept rounds.
+    /// Vertices sent through the symmetry in the kept rounds (with
+    /// [`Repair::from_reverse`], the other way's: target vertices).
     pub flipped: usize,
     /// Whether the map returned is a repaired one: a repair that does not end with a
     /// better [`repair_score`] than the network's map refined by the same ZoomOut is
@@ -126,7 +128,8 @@ pub struct Repair {
     /// repaired the same way) rather than the network's: it is when its [`repair_score`] is
     /// lower than the network's candidate's (repaired or not, refined by the same ZoomOut)
     /// and it tears no more of the source's edges (`jumps`) than the network's map, as it
-    /// came or as that candidate.
+    /// came or as that candidate. With [`Repair::from_reverse`]: whether the map matched
+    /// the other way was.
     pub from_descriptors: bool,
     /// Whether the map returned is the pair matched the other way (target → source, the
     /// same steps) and turned around: it is when the repair left this direction's map looking
@@ -267,17 +270,28 @@ pub fn vertex_map_refined(
     if !health(a, b, &t)?.looks_broken(a.data.n(), b.data.n()) {
         return Ok((t, o, Some(rep)));
     }
-    let (back, _, _) = one_way(b, a, d, r)?;
+    let (back, _, back_rep) = one_way(b, a, d, r)?;
     let turned = invert_map(&a.data.vertices, &back)?;
     let ga = EdgeGraph::new(&a.data.vertices, &a.data.faces)?;
     let gb = EdgeGraph::new(&b.data.vertices, &b.data.faces)?;
     let here = geodesic_distortion(&ga, &a.data.mass, &gb, &t, DISTORTION_SOURCES)?;
     let there = geodesic_distortion(&ga, &a.data.mass, &gb, &turned, DISTORTION_SOURCES)?;
     if there < REVERSE_MARGIN * here {
+        // The figures say how the map handed over was made: the other way's repair (none
+        // when that direction's map looked healthy), from this direction's network map.
+        let back_rep = back_rep.unwrap_or(Repair {
+            rounds: 0,
+            flipped: 0,
+            from_descriptors: false,
+            ..rep
+        });
         let rep = Repair {
             mirrored_after: health(a, b, &turned)?.mirrored,
             applied: true,
             from_reverse: true,
+            rounds: back_rep.rounds,
+            flipped: back_rep.flipped,
+            from_descriptors: back_rep.from_descriptors,
             ..rep
         };
         return Ok((turned, o, Some(rep)));

@@ -6,7 +6,8 @@ Usage: python3 scripts/eval/class_table.py EVAL.json [BASELINE.json]
 
 For each class: pairs, mean error x100, worst pair, pairs above 10, mean mirror fraction, and the
 pairs whose map the orientation repair replaced (`health.repair.applied`), and of those, how many by the
-map from descriptors alone (`health.repair.from_descriptors`). With a baseline, also the
+map from descriptors alone (`health.repair.from_descriptors`) and by the pair matched the other way
+(`health.repair.from_reverse`). With a baseline, also the
 baseline's mean per class and the pairs that got worse by more than 0.5. Standard library only.
 """
 import json
@@ -26,7 +27,7 @@ def main(path, base=None):
     d = json.load(open(path))
     b = {(r["source"], r["target"]): r for r in json.load(open(base))["pairs"]} if base else None
     head = ("| class | pairs | mean error ×100 | worst pair | pairs above 10 | mirror fraction | repaired "
-            "| from descriptors |")
+            "| from descriptors | the other way |")
     if b:
         head += " before (mean) | worse by > 0.5 |"
     print(head)
@@ -38,8 +39,9 @@ def main(path, base=None):
         m = [r["mirror_fraction"] or 0.0 for r in rows]
         rep = sum(1 for r in rows if (r["health"].get("repair") or {}).get("applied"))
         desc = sum(1 for r in rows if (r["health"].get("repair") or {}).get("from_descriptors"))
+        back = sum(1 for r in rows if (r["health"].get("repair") or {}).get("from_reverse"))
         line = (f"| {name} | {len(rows)} | {sum(e) / len(e):.2f} | {max(e):.2f} | "
-                f"{sum(x > 10 for x in e)} | {sum(m) / len(m):.3f} | {rep} | {desc} |")
+                f"{sum(x > 10 for x in e)} | {sum(m) / len(m):.3f} | {rep} | {desc} | {back} |")
         if b:
             be = [b[(r["source"], r["target"])]["error_x100"] for r in rows]
             worse = sum(1 for x, y in zip(be, e) if y > x + 0.5)
