@@ -253,7 +253,8 @@ pub fn vertex_map_and_fmap(
 /// broken goes through the repair whether or not ZoomOut was asked for (the repair refines
 /// its candidates itself), and when the repair is dropped the network's map is handed over
 /// refined by [`ZOOMOUT`], as it was compared. A map the repair leaves looking broken is
-/// compared with the pair matched the other way (target → source, the same steps) and
+/// compared with the pair matched the other way (target → source, the same steps, refined
+/// by ZoomOut even without `r.zoomout`) and
 /// turned around (`correspondence::invert_map`): that one is handed over instead when its
 /// geodesic distortion (`correspondence::geodesic_distortion`, [`DISTORTION_SOURCES`]
 /// sources) is below [`REVERSE_MARGIN`] times this one's.
@@ -270,7 +271,10 @@ pub fn vertex_map_refined(
     if !health(a, b, &t)?.looks_broken(a.data.n(), b.data.n()) {
         return Ok((t, o, Some(rep)));
     }
-    let (back, _, back_rep) = one_way(b, a, d, r)?;
+    // The other way is refined by ZoomOut whatever `r.zoomout` says, as a flagged map is:
+    // a raw map would be compared with (and could replace) a refined one.
+    let refined = Refinement { zoomout: true, ..r };
+    let (back, _, back_rep) = one_way(b, a, d, refined)?;
     let turned = invert_map(&a.data.vertices, &back)?;
     let ga = EdgeGraph::new(&a.data.vertices, &a.data.faces)?;
     let gb = EdgeGraph::new(&b.data.vertices, &b.data.faces)?;
