@@ -6,8 +6,8 @@ Usage: python3 scripts/eval/class_table.py EVAL.json [BASELINE.json]
 
 For each class: pairs, mean error x100, worst pair, pairs above 10, mean mirror fraction, and the
 pairs whose map the orientation repair replaced (`health.repair.applied`), and of those, how many by the
-map from descriptors alone (`health.repair.from_descriptors`) and by the pair matched the other way
-(`health.repair.from_reverse`). With a baseline, also the
+map from descriptors alone (`health.repair.from_descriptors`, this direction's) and by the pair
+matched the other way (`health.repair.from_reverse`). With a baseline, also the
 baseline's mean per class and the pairs that got worse by more than 0.5. Standard library only.
 """
 import json
@@ -38,7 +38,8 @@ def main(path, base=None):
         e = [r["error_x100"] for r in rows]
         m = [r["mirror_fraction"] or 0.0 for r in rows]
         rep = sum(1 for r in rows if (r["health"].get("repair") or {}).get("applied"))
-        desc = sum(1 for r in rows if (r["health"].get("repair") or {}).get("from_descriptors"))
+        desc = sum(1 for r in rows if (r["health"].get("repair") or {}).get("from_descriptors")
+                   and not r["health"]["repair"].get("from_reverse"))
         back = sum(1 for r in rows if (r["health"].get("repair") or {}).get("from_reverse"))
         line = (f"| {name} | {len(rows)} | {sum(e) / len(e):.2f} | {max(e):.2f} | "
                 f"{sum(x > 10 for x in e)} | {sum(m) / len(m):.3f} | {rep} | {desc} | {back} |")
