@@ -705,19 +705,14 @@ fn the_repair_is_decided_on_the_networks_own_map() {
     assert!(zoomed != raw, "ZoomOut left the map as it was");
 }
 
-#[test]
-fn a_flagged_map_that_zoomout_makes_healthy_is_kept() {
-    // TOSCA_r dog2 → dog7: the network's map is flagged (torn), yet refined by ZoomOut it is
-    // right (3.1). The repair compares its candidates with the network's map refined by the
-    // same ZoomOut, so it keeps that map instead of the descriptor map (10.7, 15 % of the
-    // points on the mirror side), which only the raw network map's health made look better.
-    let Some(data) = common::data_dir() else {
-        return;
-    };
-    let d = dir("flagged_kept");
+/// `duofm eval --json` of one TOSCA_r pair with the shipped model and the default match: its
+/// row of `pairs` (`None` when the benchmark data is absent outside CI).
+fn eval_tosca_pair(name: &str, a: &str, b: &str) -> Option<serde_json::Value> {
+    let data = common::data_dir()?;
+    let d = dir(name);
     std::fs::create_dir_all(&d).unwrap();
     let pairs = d.join("pairs.txt");
-    std::fs::write(&pairs, "dog2\tdog7\n").unwrap();
+    std::fs::write(&pairs, format!("{a}\t{b}\n")).unwrap();
     let o = duofm(&[
         "eval",
         "--shapes",
@@ -732,7 +727,18 @@ fn a_flagged_map_that_zoomout_makes_healthy_is_kept() {
     ]);
     ok(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let p = &v["pairs"][0];
+    Some(v["pairs"][0].clone())
+}
+
+#[test]
+fn a_flagged_map_that_zoomout_makes_healthy_is_kept() {
+    // TOSCA_r dog2 → dog7: the network's map is flagged (torn), yet refined by ZoomOut it is
+    // right (3.1). The repair compares its candidates with the network's map refined by the
+    // same ZoomOut, so it keeps that map instead of the descriptor map (10.7, 15 % of the
+    // points on the mirror side), which only the raw network map's health made look better.
+    let Some(p) = eval_tosca_pair("flagged_kept", "dog2", "dog7") else {
+        return;
+    };
     let rep = &p["health"]["repair"];
     assert_eq!(rep["applied"], false, "{p}");
     let e = p["error_x100"].as_f64().unwrap();
@@ -746,28 +752,9 @@ fn a_leg_swap_is_matched_the_other_way() {
     // map helps (35.1); matched michael9 → michael12 it is right. The map still looks broken
     // after the repair, so the pair is matched the other way and turned around, and that map
     // distorts geodesic distances less.
-    let Some(data) = common::data_dir() else {
+    let Some(p) = eval_tosca_pair("leg_swap", "michael12", "michael9") else {
         return;
     };
-    let d = dir("leg_swap");
-    std::fs::create_dir_all(&d).unwrap();
-    let pairs = d.join("pairs.txt");
-    std::fs::write(&pairs, "michael12\tmichael9\n").unwrap();
-    let o = duofm(&[
-        "eval",
-        "--shapes",
-        s(&data.join("TOSCA_r/off")),
-        "--corres",
-        s(&data.join("TOSCA_r/corres")),
-        "--pairs",
-        s(&pairs),
-        "--json",
-        "--cache",
-        s(&d.join("cache")),
-    ]);
-    ok(&o);
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let p = &v["pairs"][0];
     let rep = &p["health"]["repair"];
     assert_eq!(rep["from_reverse"], true, "{p}");
     assert_eq!(rep["applied"], true, "{p}");

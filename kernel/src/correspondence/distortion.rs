@@ -144,16 +144,16 @@ mod tests {
         d
     }
 
+    /// The vertex of `v` nearest the point `m`.
+    fn nearest(v: &[[f64; 3]], m: [f64; 3]) -> usize {
+        let dist = |a: usize| (0..3).map(|k| (v[a][k] - m[k]).powi(2)).sum::<f64>();
+        (0..v.len())
+            .min_by(|&a, &b| dist(a).total_cmp(&dist(b)))
+            .unwrap()
+    }
+
     fn mirror_map(v: &[[f64; 3]]) -> Vec<usize> {
-        v.iter()
-            .map(|p| {
-                let m = [-p[0], p[1], p[2]];
-                let dist = |a: usize| (0..3).map(|k| (v[a][k] - m[k]).powi(2)).sum::<f64>();
-                (0..v.len())
-                    .min_by(|&a, &b| dist(a).total_cmp(&dist(b)))
-                    .unwrap()
-            })
-            .collect()
+        v.iter().map(|p| nearest(v, [-p[0], p[1], p[2]])).collect()
     }
 
     #[test]
@@ -188,11 +188,7 @@ mod tests {
 
     /// The vertex nearest the reflection of vertex `i` through the plane `y = 0`.
     fn mir_y(v: &[[f64; 3]], i: usize) -> usize {
-        let m = [v[i][0], -v[i][1], v[i][2]];
-        let dist = |a: usize| (0..3).map(|k| (v[a][k] - m[k]).powi(2)).sum::<f64>();
-        (0..v.len())
-            .min_by(|&a, &b| dist(a).total_cmp(&dist(b)))
-            .unwrap()
+        nearest(v, [v[i][0], -v[i][1], v[i][2]])
     }
 
     #[test]
