@@ -8,6 +8,11 @@
 # built here if missing. Screenshots and results.json go to $WEB_ARTEFACTS
 # (default tests/web/artefacts, git-ignored).
 #
+# WEB_STEPS=prepare runs everything up to and including the wasm-bindgen-test tests (the
+# installs and the builds); WEB_STEPS=e2e the end-to-end test alone, on what a prepare left;
+# unset, both (.ci/run prepares beside other checks and runs the end-to-end test on its own,
+# whose timings are checked).
+#
 # Time on a 2-core machine: about 3.5 minutes when the tools and the dependencies' builds
 # are there (of which ~2 min is the 50k-vertex test: WEB_SKIP_BIG=1 skips it); a fresh
 # machine adds apt (~0.5 min), the wasm-bindgen-cli install (~2–3 min) and the first wasm
@@ -28,6 +33,10 @@ if [ ! -f "$DATA/FAUST_r/shapes_test/tr_reg_080.off" ]; then
   echo "web: no benchmark data at $DATA: the FAUST upload test will be skipped" >&2
 fi
 
+STEPS=${WEB_STEPS:-all}
+case $STEPS in all | prepare | e2e) ;; *) echo "web: WEB_STEPS=$STEPS: expected prepare or e2e" >&2; exit 2 ;; esac
+
+if [ "$STEPS" != e2e ]; then
 echo "== web: system packages (chromium, chromedriver)"
 if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
   if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
@@ -66,6 +75,8 @@ echo "== web: wasm-bindgen-test in headless Chromium"
   cd wasm-demo   # wasm-bindgen-test-runner reads webdriver.json from here
   cargo test --release -p duofm-wasm-demo --target wasm32-unknown-unknown --test web
 )
+fi
+[ "$STEPS" != prepare ] || { echo "== web: prepared"; exit 0; }
 
 echo "== web: native duofm for the parity checks"
 DUOFM_BIN=${DUOFM_BIN:-$TARGET_DIR/release/duofm}
