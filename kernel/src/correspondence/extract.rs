@@ -17,6 +17,7 @@
 //! Its nearest neighbours are found by blocked `f32` products
 //! (`‖q − p‖² = ‖p‖² − 2 q·p + ‖q‖²`), which in 30–100 dimensions beat a tree.
 
+use crate::multiversion::multiversion;
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -158,36 +159,30 @@ pub fn zoomout(
             got: t12.len(),
         });
     }
+    // The buffers of the largest step, allocated once; each step uses their leading parts.
+    let kf = k_final;
+    let mut c21t = vec![0.0f64; kf * kf];
+    let mut w1 = vec![0.0f64; kf];
+    let mut q = vec![0.0f64; n1 * kf];
+    let mut pts = vec![0.0f64; n2 * kf];
+    let mut t = vec![0usize; n1];
     let mut k = k_init;
     loop {
-        // C21 = Φ1ᵀ M1 Φ2[T12]  (k × k).
-        let mut c21 = vec![0.0f64; k * k];
-        for x in 0..n1 {
-            let r1 = &phi1[x * ld1..x * ld1 + k];
-            let r2 = &phi2[t12[x] * ld2..t12[x] * ld2 + k];
-            for a in 0..k {
-                let w = mass1[x] * r1[a];
-                for (o, &v) in c21[a * k..(a + 1) * k].iter_mut().zip(r2) {
-                    *o += w * v;
-                }
-            }
-        }
-        // Queries Φ1[x, :k], points Φ2[:, :k] C21ᵀ, searched exactly in f64 (the same
-        // map on every platform, whatever its SIMD products).
-        let mut q = vec![0.0f64; n1 * k];
+        // C21 = Φ1ᵀ M1 Φ2[T12]  (k × k), kept transposed: c21t[b·k + a] = C21[a, b], the sum
+        // over x in order of (m_x Φ1[x, a]) Φ2[T12 x, b]. Every entry is rounded the same way
+        // on every platform (Rust fuses no multiply-add), whatever the compiler vectorises.
+        let c21t = &mut c21t[..k * k];
+        let w1 = &mut w1[..k];
+        pulled_back_fmap(phi1, ld1, mass1, phi2, ld2, t12, k, w1, c21t);
+        // Queries Φ1[x, :k], points Φ2[:, :k] C21ᵀ (each entry summed over b in order, from
+        // −0 as `Iterator::sum` does), searched exactly in f64: the same map on every platform.
+        let q = &mut q[..n1 * k];
         for x in 0..n1 {
             q[x * k..(x + 1) * k].copy_from_slice(&phi1[x * ld1..x * ld1 + k]);
         }
-        let mut pts = vec![0.0f64; n2 * k];
-        for j in 0..n2 {
-            let r2 = &phi2[j * ld2..j * ld2 + k];
-            for a in 0..k {
-                let row = &c21[a * k..(a + 1) * k];
-                pts[j * k + a] = r2.iter().zip(row).map(|(&p, &c)| p * c).sum();
-            }
-        }
-        let mut t = vec![0usize; n1];
-        crate::correspondence::nearest_exact(&q, &pts, k, &mut t)?;
+        let pts = &mut pts[..n2 * k];
+        embed_points(phi2, ld2, k, c21t, pts);
+        crate::correspondence::nearest_exact(q, pts, k, &mut t)?;
         t12.copy_from_slice(&t);
         if k == k_final {
             break;
@@ -195,4 +190,71 @@ pub fn zoomout(
         k = (k + step).min(k_final);
     }
     Ok(())
+}
+
+multiversion! {
+    /// ZoomOut's functional map from a vertex map, transposed (`c21t[b·k + a] = C21[a, b]`,
+    /// `C21 = Φ1ᵀ M1 Φ2[T12]` on `k` eigenvectors; `w1`: `k` of workspace), compiled for
+    /// AVX-512F or AVX2 where the CPU has them: the same bits on every platform.
+    fn pulled_back_fmap(
+        phi1: &[f64],
+        ld1: usize,
+        mass1: &[f64],
+        phi2: &[f64],
+        ld2: usize,
+        t12: &[usize],
+        k: usize,
+        w1: &mut [f64],
+        c21t: &mut [f64],
+    ) => pulled_back_fmap_impl
+}
+
+/// The body of [`pulled_back_fmap`]: the sum over `x` in order of `(m_x Φ1[x, a]) Φ2[T12 x, b]`,
+/// one rounded product at a time (Rust fuses no multiply-add).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn pulled_back_fmap_impl(
+    phi1: &[f64],
+    ld1: usize,
+    mass1: &[f64],
+    phi2: &[f64],
+    ld2: usize,
+    t12: &[usize],
+    k: usize,
+    w1: &mut [f64],
+    c21t: &mut [f64],
+) {
+    c21t.fill(0.0);
+    for (x, &tx) in t12.iter().enumerate() {
+        for (w, &u) in w1.iter_mut().zip(&phi1[x * ld1..x * ld1 + k]) {
+            *w = mass1[x] * u;
+        }
+        for (b, &v) in phi2[tx * ld2..tx * ld2 + k].iter().enumerate() {
+            for (o, &w) in c21t[b * k..(b + 1) * k].iter_mut().zip(w1.iter()) {
+                *o += w * v;
+            }
+        }
+    }
+}
+
+multiversion! {
+    /// ZoomOut's target points `Φ2[:, :k] C21ᵀ` (`pts`: `n2 × k`) from the transposed map
+    /// `c21t`, compiled for AVX-512F or AVX2 where the CPU has them: the same bits on every
+    /// platform.
+    fn embed_points(phi2: &[f64], ld2: usize, k: usize, c21t: &[f64], pts: &mut [f64])
+        => embed_points_impl
+}
+
+/// The body of [`embed_points`]: each entry summed over `b` in order from −0, as
+/// `Iterator::sum` does.
+#[inline(always)]
+fn embed_points_impl(phi2: &[f64], ld2: usize, k: usize, c21t: &[f64], pts: &mut [f64]) {
+    pts.fill(-0.0);
+    for (j, row) in pts.chunks_exact_mut(k).enumerate() {
+        for (b, &p) in phi2[j * ld2..j * ld2 + k].iter().enumerate() {
+            for (o, &c) in row.iter_mut().zip(&c21t[b * k..(b + 1) * k]) {
+                *o += p * c;
+            }
+        }
+    }
 }

@@ -31,11 +31,13 @@ use alloc::vec::Vec;
 use crate::correspondence::kd_tree::squared_distance;
 use crate::dense::{gemm, gemm_req_for, MatMut, MatRef};
 use crate::error::{Error, Result};
+use crate::multiversion::multiversion;
 
 /// Queries per block (rows of one product).
 const QUERY_BLOCK: usize = 256;
-/// Points per block (columns of one product): a `256 × 2048` block of `f32` is 2 MiB.
-const POINT_BLOCK: usize = 2048;
+/// Points per block (columns of one product): a `256 × 512` block of `f32` is 512 KiB, which
+/// stays in a core's L2 cache between the product and the pass that reads it back.
+const POINT_BLOCK: usize = 512;
 /// Candidates kept per query in the first pass.
 pub const MAX_CANDIDATES: usize = 64;
 /// Candidates kept per query in the second pass, before a full `f64` scan decides.
@@ -55,8 +57,8 @@ struct Candidates {
 /// (`np × d`) under [`squared_distance`], the lowest index among ties: exactly the answer of
 /// a k-d tree or a brute-force scan, found by blocked `f32` products with an `f64` re-check
 /// of the close calls (module docs). Writes `out` (`nq` entries). Allocates its buffers before
-/// the loops: the points in `f32` and their norms (`(d + 1)·np` floats) and 2.3 MiB of blocks
-/// per thread (for `d = 50`); the second pass's, up to 1.1 MiB per thread, only if and when a query needs it
+/// the loops: the points in `f32` and their norms (`(d + 1)·np` floats) and about 0.9 MiB of
+/// blocks per thread (for `d = 50`); the second pass's, up to 1.1 MiB per thread, only if and when a query needs it
 /// (they grow, never shrink).
 ///
 /// Errors: `d = 0`, no point, lengths that are not multiples of `d` or an `out` of the wrong
@@ -143,24 +145,43 @@ struct Points<'a> {
     tiny: bool,
 }
 
-/// `min_j (a_j + b_j)` in lanes the compiler keeps in vector registers.
+/// Values per chunk of a row whose minimum is kept ([`chunk_minima`]): a chunk whose minimum
+/// is above a query's threshold holds no candidate.
+const CHUNK: usize = 16;
+
+/// `min_j (a_j + b_j)` (at most [`CHUNK`] entries) in lanes the compiler keeps in vector
+/// registers.
+#[inline(always)]
 fn min_sum(a: &[f32], b: &[f32]) -> f32 {
-    const L: usize = 16;
-    let mut acc = [f32::INFINITY; L];
-    let (ca, cb) = (a.chunks_exact(L), b.chunks_exact(L));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..L {
-            let v = x[k] + y[k];
-            acc[k] = if v < acc[k] { v } else { acc[k] };
-        }
-    }
-    for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
+    let mut acc = [f32::INFINITY; CHUNK];
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
         let v = x + y;
         acc[k] = if v < acc[k] { v } else { acc[k] };
     }
     acc.iter()
         .fold(f32::INFINITY, |m, &v| if v < m { v } else { m })
+}
+
+multiversion! {
+    /// For each row of `dots` (`w` wide), the minimum of `dots_j + pn2_j` over each chunk of
+    /// [`CHUNK`] columns, into `mins` (`w.div_ceil(CHUNK)` per row): one pass over the block,
+    /// compiled for AVX-512F or AVX2 where the CPU has them (a minimum is exact: the same
+    /// values on every platform).
+    fn chunk_minima(dots: &[f32], pn2: &[f32], w: usize, mins: &mut [f32]) => chunk_minima_impl
+}
+
+/// The body of [`chunk_minima`].
+#[inline(always)]
+fn chunk_minima_impl(dots: &[f32], pn2: &[f32], w: usize, mins: &mut [f32]) {
+    let nc = w.div_ceil(CHUNK);
+    for (row, out) in dots.chunks_exact(w).zip(mins.chunks_exact_mut(nc)) {
+        for (o, (a, b)) in out
+            .iter_mut()
+            .zip(row.chunks(CHUNK).zip(pn2[..w].chunks(CHUNK)))
+        {
+            *o = min_sum(a, b);
+        }
+    }
 }
 
 impl Points<'_> {
@@ -210,6 +231,7 @@ impl Points<'_> {
         let mut delta = [0.0f32; QUERY_BLOCK];
         let mut best = [0.0f32; QUERY_BLOCK];
         let mut dots = vec![0.0f32; QUERY_BLOCK * POINT_BLOCK];
+        let mut mins = vec![0.0f32; QUERY_BLOCK * POINT_BLOCK.div_ceil(CHUNK)];
         let mut cand_j = vec![0u32; QUERY_BLOCK * MAX_CANDIDATES];
         let mut cand_v = vec![0.0f32; QUERY_BLOCK * MAX_CANDIDATES];
         let mut lists: Vec<Candidates> = (0..QUERY_BLOCK)
@@ -247,10 +269,16 @@ impl Points<'_> {
                 let w = POINT_BLOCK.min(np - p0);
                 self.products(&qf[..b * d], p0, w, &mut dots, &mut work)?;
                 let pn2 = &self.pn2[p0..p0 + w];
+                let nc = w.div_ceil(CHUNK);
+                chunk_minima(&dots[..b * w], pn2, w, &mut mins[..b * nc]);
                 for i in 0..b {
                     let row = &dots[i * w..(i + 1) * w];
+                    let row_mins = &mins[i * nc..(i + 1) * nc];
                     // The running bound min_j v_j + δ, then every j with v_j − δ ≤ it.
-                    let m = best[i].min(min_sum(row, pn2) + delta[i]);
+                    let block_min = row_mins
+                        .iter()
+                        .fold(f32::INFINITY, |m, &v| if v < m { v } else { m });
+                    let m = best[i].min(block_min + delta[i]);
                     best[i] = m;
                     let thr = m + delta[i];
                     let list = &mut lists[i];
@@ -261,12 +289,11 @@ impl Points<'_> {
                         &mut cand_j[i * MAX_CANDIDATES..(i + 1) * MAX_CANDIDATES],
                         &mut cand_v[i * MAX_CANDIDATES..(i + 1) * MAX_CANDIDATES],
                     );
-                    const L: usize = 16;
-                    for c0 in (0..w).step_by(L) {
-                        let c1 = (c0 + L).min(w);
-                        if min_sum(&row[c0..c1], &pn2[c0..c1]) > thr {
+                    for (c, &cm) in row_mins.iter().enumerate() {
+                        if cm > thr {
                             continue;
                         }
+                        let (c0, c1) = (c * CHUNK, ((c + 1) * CHUNK).min(w));
                         for jj in c0..c1 {
                             let v = row[jj] + pn2[jj];
                             if v > thr {
