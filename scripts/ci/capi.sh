@@ -6,8 +6,10 @@
 #     builds and compares each map file byte for byte with `duofm match`'s;
 #   - compares every array of `duofm spectrum`'s .npz of the default mesh byte for byte
 #     with what the C interface gives (python3's zipfile reads the .npz);
-#   - runs both builds under valgrind on the level-3 default pair (642 vertices, about 150 s
-#     each, most of it the orientation repair) and compares those maps too;
+#   - runs the shared build under valgrind on the level-3 default mesh matched to itself (642
+#     vertices: every unsafe kernel runs, the precomputation, the network, the map layer and
+#     ZoomOut's searches; the pair's orientation repair, safe code over the same kernels,
+#     would take minutes more) and compares that map too;
 #   - runs the spectrum example under valgrind on the level-2 mesh (162 vertices; its bits
 #     are not compared there: valgrind reports no AVX-512, so the kernel takes its AVX2 paths);
 #   - runs both builds under valgrind on bad meshes (a missing file, garbage, an empty file,
@@ -101,15 +103,15 @@ vg() {
   echo "  $name: exit status $rc as expected ($((SECONDS - t0)) s)"
 }
 
-# The whole match under valgrind takes minutes: it runs on the shared library only (the
-# static one is built from the same objects, and its map was compared above; its
+# The whole match under valgrind takes a minute or more: it runs on the shared library only
+# (the static one is built from the same objects, and its map was compared above; its
 # spectrum and error paths run under valgrind below).
-echo "== capi: valgrind, the level-3 default pair (shared library)"
+echo "== capi: valgrind, the level-3 default mesh matched to itself (shared library)"
 "$DUOFM" demo --level 3 --out-dir "$TMP/small" >/dev/null 2>&1
-"$DUOFM" match "$TMP/small/demo_a.off" "$TMP/small/demo_b.off" --out "$TMP/small_cli.txt" \
+"$DUOFM" match "$TMP/small/demo_a.off" "$TMP/small/demo_a.off" --out "$TMP/small_cli.txt" \
   2>/dev/null
 for kind in shared; do
-  vg "good_$kind" 0 "$TMP/match_$kind" "$TMP/small/demo_a.off" "$TMP/small/demo_b.off" \
+  vg "good_$kind" 0 "$TMP/match_$kind" "$TMP/small/demo_a.off" "$TMP/small/demo_a.off" \
     "$TMP/small_$kind.txt"
   cmp "$TMP/small_cli.txt" "$TMP/small_$kind.txt"
 done

@@ -18,12 +18,30 @@ rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly -
 rustup component add --toolchain nightly miri rust-src
 cargo +nightly miri setup
 
-KERNEL_TESTS=(dense::gemm eigen::kernels nn::spmm
-  sparse::ldlt::tests::indefinite sparse::ldlt::tests::real_definite)
+# Two groups of kernel tests, run side by side (miri interprets on one core); each line of
+# test names is one group.
+KERNEL_GROUPS=("dense::gemm sparse::ldlt::tests::real_definite"
+  "eigen::kernels nn::spmm sparse::ldlt::tests::indefinite")
+kernel_miri() {
+  RUSTFLAGS="-Ctarget-feature=+avx2,+fma" CARGO_TARGET_DIR=target/miri-avx2 \
+    cargo +nightly miri test -p duofm-kernel --features soft-float --lib "$@"
+}
 
 echo "== miri: kernel (AVX2+FMA and portable kernels)"
-RUSTFLAGS="-Ctarget-feature=+avx2,+fma" CARGO_TARGET_DIR=target/miri-avx2 \
-  cargo +nightly miri test -p duofm-kernel --features soft-float --lib -- "${KERNEL_TESTS[@]}"
+kernel_miri --no-run
+LOGS=$(mktemp -d)
+pids=()
+for g in "${!KERNEL_GROUPS[@]}"; do
+  # shellcheck disable=SC2086 # one word per test name
+  kernel_miri -- ${KERNEL_GROUPS[$g]} >"$LOGS/$g.log" 2>&1 &
+  pids+=($!)
+done
+failed=0
+for g in "${!KERNEL_GROUPS[@]}"; do
+  wait "${pids[$g]}" || failed=1
+  cat "$LOGS/$g.log"
+done
+[ "$failed" = 0 ] || { echo "== miri: a kernel test failed (above)" >&2; exit 1; }
 
 echo "== miri: the CLI's allocator wrapper"
 cargo +nightly miri test -p duofm --bin duofm -- heap::
