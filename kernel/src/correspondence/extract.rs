@@ -168,14 +168,12 @@ pub fn zoomout(
     let mut t = vec![0usize; n1];
     let mut k = k_init;
     loop {
-        // C21 = Φ1ᵀ M1 Φ2[T12]  (k × k), kept transposed: c21t[b·k + a] = C21[a, b], the sum
-        // over x in order of (m_x Φ1[x, a]) Φ2[T12 x, b]. Every entry is rounded the same way
-        // on every platform (Rust fuses no multiply-add), whatever the compiler vectorises.
+        // C21 = Φ1ᵀ M1 Φ2[T12]  (k × k), kept transposed.
         let c21t = &mut c21t[..k * k];
         let w1 = &mut w1[..k];
         pulled_back_fmap(phi1, ld1, mass1, phi2, ld2, t12, k, w1, c21t);
-        // Queries Φ1[x, :k], points Φ2[:, :k] C21ᵀ (each entry summed over b in order, from
-        // −0 as `Iterator::sum` does), searched exactly in f64: the same map on every platform.
+        // Queries Φ1[x, :k], points Φ2[:, :k] C21ᵀ, searched exactly in f64: with the two
+        // products' fixed rounding, the same map on every platform.
         let q = &mut q[..n1 * k];
         for x in 0..n1 {
             q[x * k..(x + 1) * k].copy_from_slice(&phi1[x * ld1..x * ld1 + k]);
