@@ -105,15 +105,22 @@ pub fn nearest_exact(queries: &[f64], points: &[f64], d: usize, out: &mut [usize
     } else {
         1.0
     };
-    let pf: Vec<f32> = points.iter().map(|&v| (v * scale) as f32).collect();
-    let pn2: Vec<f32> = pf
-        .chunks_exact(d)
-        .map(|p| p.iter().map(|v| v * v).sum())
-        .collect();
+    // The points in f32, transposed (`d × np`, row-major): a block of them is then a
+    // `d × w` operand with unit column stride, which the product packs by contiguous copies.
+    let np = points.len() / d;
+    let mut pt = vec![0.0f32; points.len()];
+    let mut pn2 = vec![0.0f32; np];
+    for (j, (p, n2)) in points.chunks_exact(d).zip(pn2.iter_mut()).enumerate() {
+        for (x, &v) in p.iter().enumerate() {
+            let f = (v * scale) as f32;
+            pt[x * np + j] = f;
+            *n2 += f * f;
+        }
+    }
     let pmax = libm::sqrtf(pn2.iter().fold(0.0f32, |m, &v| m.max(v)));
     let pts = Points {
         exact: points,
-        pf: &pf,
+        pt: &pt,
         pn2: &pn2,
         pmax,
         d,
@@ -134,10 +141,10 @@ pub fn nearest_exact(queries: &[f64], points: &[f64], d: usize, out: &mut [usize
     }
 }
 
-/// The points of one search, in `f64` and scaled to `f32`.
+/// The points of one search, in `f64` and scaled to `f32` (transposed: `d × np`).
 struct Points<'a> {
     exact: &'a [f64],
-    pf: &'a [f32],
+    pt: &'a [f32],
     pn2: &'a [f32],
     pmax: f32,
     d: usize,
@@ -145,42 +152,43 @@ struct Points<'a> {
     tiny: bool,
 }
 
-/// Values per chunk of a row whose minimum is kept ([`chunk_minima`]): a chunk whose minimum
-/// is above a query's threshold holds no candidate.
-const CHUNK: usize = 16;
+/// Chunks per block row: chunk `c` holds the columns `c, c + CHUNKS, c + 2·CHUNKS, …`, so
+/// the minima of all chunks are vertical minima of a row's vectors (two AVX-512 vectors,
+/// four AVX2 ones), with no reduction across lanes; a chunk whose minimum is above a
+/// query's threshold holds no candidate.
+const CHUNKS: usize = 32;
 
-/// `min_j (a_j + b_j)` (at most [`CHUNK`] entries) in lanes the compiler keeps in vector
-/// registers.
+/// `acc_k ← min(acc_k, a_k + b_k)` lane by lane (a minimum is exact: the same values on
+/// every platform).
 #[inline(always)]
-fn min_sum(a: &[f32], b: &[f32]) -> f32 {
-    let mut acc = [f32::INFINITY; CHUNK];
-    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+fn min_into(acc: &mut [f32], a: &[f32], b: &[f32]) {
+    for ((m, &x), &y) in acc.iter_mut().zip(a).zip(b) {
         let v = x + y;
-        acc[k] = if v < acc[k] { v } else { acc[k] };
+        *m = if v < *m { v } else { *m };
     }
-    acc.iter()
-        .fold(f32::INFINITY, |m, &v| if v < m { v } else { m })
 }
 
 multiversion! {
-    /// For each row of `dots` (`w` wide), the minimum of `dots_j + pn2_j` over each chunk of
-    /// [`CHUNK`] columns, into `mins` (`w.div_ceil(CHUNK)` per row): one pass over the block,
-    /// compiled for AVX-512F or AVX2 where the CPU has them (a minimum is exact: the same
-    /// values on every platform).
+    /// For each row of `dots` (`w` wide), the minimum of `dots_j + pn2_j` over each of the
+    /// [`CHUNKS`] chunks of its columns, into `mins` (`CHUNKS` per row, `+∞` for an empty
+    /// chunk): one pass over the block by vertical minima, compiled for AVX-512F or AVX2
+    /// where the CPU has them.
     fn chunk_minima(dots: &[f32], pn2: &[f32], w: usize, mins: &mut [f32]) => chunk_minima_impl
 }
 
 /// The body of [`chunk_minima`].
 #[inline(always)]
 fn chunk_minima_impl(dots: &[f32], pn2: &[f32], w: usize, mins: &mut [f32]) {
-    let nc = w.div_ceil(CHUNK);
-    for (row, out) in dots.chunks_exact(w).zip(mins.chunks_exact_mut(nc)) {
-        for (o, (a, b)) in out
-            .iter_mut()
-            .zip(row.chunks(CHUNK).zip(pn2[..w].chunks(CHUNK)))
-        {
-            *o = min_sum(a, b);
+    let pn2 = &pn2[..w];
+    for (row, out) in dots.chunks_exact(w).zip(mins.chunks_exact_mut(CHUNKS)) {
+        out.fill(f32::INFINITY);
+        let rows = row.chunks_exact(CHUNKS);
+        let (tail, ptail) = (rows.remainder(), &pn2[w - w % CHUNKS..]);
+        for (a, b) in rows.zip(pn2.chunks_exact(CHUNKS)) {
+            min_into(out, a, b);
         }
+        // The last, partial group of vectors: its columns continue the same chunks.
+        min_into(&mut out[..tail.len()], tail, ptail);
     }
 }
 
@@ -213,7 +221,7 @@ impl Points<'_> {
         gemm(
             -2.0,
             MatRef::row_major(q, m, d)?,
-            MatRef::row_major(&self.pf[p0 * d..(p0 + w) * d], w, d)?.t(),
+            MatRef::new(&self.pt[p0..], d, w, self.pn2.len(), 1)?,
             0.0,
             MatMut::row_major(&mut dots[..m * w], m, w)?,
             work,
@@ -231,7 +239,7 @@ impl Points<'_> {
         let mut delta = [0.0f32; QUERY_BLOCK];
         let mut best = [0.0f32; QUERY_BLOCK];
         let mut dots = vec![0.0f32; QUERY_BLOCK * POINT_BLOCK];
-        let mut mins = vec![0.0f32; QUERY_BLOCK * POINT_BLOCK.div_ceil(CHUNK)];
+        let mut mins = vec![0.0f32; QUERY_BLOCK * CHUNKS];
         let mut cand_j = vec![0u32; QUERY_BLOCK * MAX_CANDIDATES];
         let mut cand_v = vec![0.0f32; QUERY_BLOCK * MAX_CANDIDATES];
         let mut lists: Vec<Candidates> = (0..QUERY_BLOCK)
@@ -269,11 +277,10 @@ impl Points<'_> {
                 let w = POINT_BLOCK.min(np - p0);
                 self.products(&qf[..b * d], p0, w, &mut dots, &mut work)?;
                 let pn2 = &self.pn2[p0..p0 + w];
-                let nc = w.div_ceil(CHUNK);
-                chunk_minima(&dots[..b * w], pn2, w, &mut mins[..b * nc]);
+                chunk_minima(&dots[..b * w], pn2, w, &mut mins[..b * CHUNKS]);
                 for i in 0..b {
                     let row = &dots[i * w..(i + 1) * w];
-                    let row_mins = &mins[i * nc..(i + 1) * nc];
+                    let row_mins = &mins[i * CHUNKS..(i + 1) * CHUNKS];
                     // The running bound min_j v_j + δ, then every j with v_j − δ ≤ it.
                     let block_min = row_mins
                         .iter()
@@ -293,8 +300,7 @@ impl Points<'_> {
                         if cm > thr {
                             continue;
                         }
-                        let (c0, c1) = (c * CHUNK, ((c + 1) * CHUNK).min(w));
-                        for jj in c0..c1 {
+                        for jj in (c..w).step_by(CHUNKS) {
                             let v = row[jj] + pn2[jj];
                             if v > thr {
                                 continue;
