@@ -17,11 +17,11 @@
 //! Its nearest neighbours are found by blocked `f32` products
 //! (`‖q − p‖² = ‖p‖² − 2 q·p + ‖q‖²`), which in 30–100 dimensions beat a tree.
 
-use crate::multiversion::multiversion;
 use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::correspondence::nearest::nearest_exact;
+use crate::dense::ordered::{add_products_ordered, Strided};
 use crate::dense::{gemm, gemm_req, gemm_req_for, MatMut, MatRef};
 use crate::error::{Error, Result};
 
@@ -162,7 +162,7 @@ pub fn zoomout(
     // The buffers of the largest step, allocated once; each step uses their leading parts.
     let kf = k_final;
     let mut c21t = vec![0.0f64; kf * kf];
-    let mut w1 = vec![0.0f64; kf];
+    let mut work = vec![0.0f64; 2 * pulled_back_req(kf)];
     let mut q = vec![0.0f64; n1 * kf];
     let mut pts = vec![0.0f64; n2 * kf];
     let mut t = vec![0usize; n1];
@@ -170,8 +170,7 @@ pub fn zoomout(
     loop {
         // C21 = Φ1ᵀ M1 Φ2[T12]  (k × k), kept transposed.
         let c21t = &mut c21t[..k * k];
-        let w1 = &mut w1[..k];
-        pulled_back_fmap(phi1, ld1, mass1, phi2, ld2, t12, k, w1, c21t);
+        pulled_back_fmap(phi1, ld1, mass1, phi2, ld2, t12, k, &mut work, c21t);
         // Queries Φ1[x, :k], points Φ2[:, :k] C21ᵀ, searched exactly in f64: with the two
         // products' fixed rounding, the same map on every platform.
         let q = &mut q[..n1 * k];
@@ -190,28 +189,27 @@ pub fn zoomout(
     Ok(())
 }
 
-multiversion! {
-    /// ZoomOut's functional map from a vertex map, transposed (`c21t[b·k + a] = C21[a, b]`,
-    /// `C21 = Φ1ᵀ M1 Φ2[T12]` on `k` eigenvectors; `w1`: `k` of workspace), compiled for
-    /// AVX-512F or AVX2 where the CPU has them: the same bits on every platform.
-    fn pulled_back_fmap(
-        phi1: &[f64],
-        ld1: usize,
-        mass1: &[f64],
-        phi2: &[f64],
-        ld2: usize,
-        t12: &[usize],
-        k: usize,
-        w1: &mut [f64],
-        c21t: &mut [f64],
-    ) => pulled_back_fmap_impl
+/// Source vertices per block of the pulled-back map's sum: their weighted rows and their
+/// images' rows are gathered once and stay in cache while the output's tiles run past.
+const PULL_ROWS: usize = 64;
+
+/// Workspace of one part of [`pulled_back_fmap`] for `k` eigenvectors (floats).
+const fn pulled_back_req(k: usize) -> usize {
+    2 * PULL_ROWS * k
 }
 
-/// The body of [`pulled_back_fmap`]: the sum over `x` in order of `(m_x Φ1[x, a]) Φ2[T12 x, b]`,
-/// one rounded product at a time (Rust fuses no multiply-add).
-#[inline(always)]
+/// Whether ZoomOut's products of `n` rows on `k` eigenvectors are worth a second thread.
+fn two_parts(n: usize, k: usize) -> bool {
+    n * k * k >= 1 << 20
+}
+
+/// ZoomOut's functional map from a vertex map, transposed (`c21t[b·k + a] = C21[a, b]`,
+/// `C21 = Φ1ᵀ M1 Φ2[T12]` on `k` eigenvectors; `work`: `2 · pulled_back_req(k)` floats):
+/// each entry the sum over `x` in order of `(m_x Φ1[x, a]) · Φ2[T12 x, b]`, one rounded
+/// product at a time (`dense::ordered`), so the same bits on every platform and with one
+/// thread or two (which take half of the rows `b` each).
 #[allow(clippy::too_many_arguments)]
-fn pulled_back_fmap_impl(
+fn pulled_back_fmap(
     phi1: &[f64],
     ld1: usize,
     mass1: &[f64],
@@ -219,40 +217,111 @@ fn pulled_back_fmap_impl(
     ld2: usize,
     t12: &[usize],
     k: usize,
-    w1: &mut [f64],
+    work: &mut [f64],
     c21t: &mut [f64],
 ) {
-    c21t.fill(0.0);
-    for (x, &tx) in t12.iter().enumerate() {
-        for (w, &u) in w1.iter_mut().zip(&phi1[x * ld1..x * ld1 + k]) {
-            *w = mass1[x] * u;
-        }
-        for (b, &v) in phi2[tx * ld2..tx * ld2 + k].iter().enumerate() {
-            for (o, &w) in c21t[b * k..(b + 1) * k].iter_mut().zip(w1.iter()) {
-                *o += w * v;
+    let part = |b0: usize, nb: usize, work: &mut [f64], out: &mut [f64]| {
+        out.fill(0.0);
+        let (w, g) = work[..pulled_back_req(k)].split_at_mut(PULL_ROWS * k);
+        for x0 in (0..t12.len()).step_by(PULL_ROWS) {
+            let r = PULL_ROWS.min(t12.len() - x0);
+            for (s, x) in (x0..x0 + r).enumerate() {
+                let m = mass1[x];
+                for (o, &u) in w[s * k..(s + 1) * k].iter_mut().zip(&phi1[x * ld1..]) {
+                    *o = m * u;
+                }
+                g[s * nb..(s + 1) * nb].copy_from_slice(&phi2[t12[x] * ld2 + b0..][..nb]);
             }
+            let l = Strided {
+                data: &g[..r * nb],
+                ss: nb,
+                si: 1,
+            };
+            add_products_ordered(l, &w[..r * k], k, r, nb, k, out, k);
         }
+    };
+    let c21t = &mut c21t[..k * k];
+    if two_parts(t12.len(), k) {
+        let h = k / 2;
+        let (oa, ob) = c21t.split_at_mut(h * k);
+        let (wa, wb) = work.split_at_mut(pulled_back_req(k));
+        crate::par::join(2, || part(0, h, wa, oa), || part(h, k - h, wb, ob));
+    } else {
+        part(0, k, work, c21t);
     }
 }
 
-multiversion! {
-    /// ZoomOut's target points `Φ2[:, :k] C21ᵀ` (`pts`: `n2 × k`) from the transposed map
-    /// `c21t`, compiled for AVX-512F or AVX2 where the CPU has them: the same bits on every
-    /// platform.
-    fn embed_points(phi2: &[f64], ld2: usize, k: usize, c21t: &[f64], pts: &mut [f64])
-        => embed_points_impl
+/// ZoomOut's target points `Φ2[:, :k] C21ᵀ` (`pts`: `n2 × k`) from the transposed map
+/// `c21t`: each entry summed over `b` in order from −0, as `Iterator::sum` does
+/// (`dense::ordered`: the same bits on every platform and with one thread or two, which
+/// take half of the rows each).
+fn embed_points(phi2: &[f64], ld2: usize, k: usize, c21t: &[f64], pts: &mut [f64]) {
+    let part = |j0: usize, out: &mut [f64]| {
+        out.fill(-0.0);
+        let l = Strided {
+            data: &phi2[j0 * ld2..],
+            ss: 1,
+            si: ld2,
+        };
+        add_products_ordered(l, c21t, k, k, out.len() / k, k, out, k);
+    };
+    let n2 = pts.len() / k;
+    if two_parts(n2, k) {
+        let h = n2 / 2;
+        let (pa, pb) = pts.split_at_mut(h * k);
+        crate::par::join(2, || part(0, pa), || part(h, pb));
+    } else {
+        part(0, pts);
+    }
 }
 
-/// The body of [`embed_points`]: each entry summed over `b` in order from −0, as
-/// `Iterator::sum` does.
-#[inline(always)]
-fn embed_points_impl(phi2: &[f64], ld2: usize, k: usize, c21t: &[f64], pts: &mut [f64]) {
-    pts.fill(-0.0);
-    for (j, row) in pts.chunks_exact_mut(k).enumerate() {
-        for (b, &p) in phi2[j * ld2..j * ld2 + k].iter().enumerate() {
-            for (o, &c) in row.iter_mut().zip(&c21t[b * k..(b + 1) * k]) {
-                *o += p * c;
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn values(n: usize, seed: u64) -> Vec<f64> {
+        let mut x = seed;
+        (0..n)
+            .map(|_| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect()
+    }
+
+    /// ZoomOut's two products, in one or two parts, give the plain loops' bits (the map
+    /// they decide must not depend on the machine or the threads).
+    #[test]
+    fn products_keep_the_plain_loops_bits() {
+        // 900 · 37² is above the two-part threshold, 50 · 37² below.
+        for &(n1, n2, k, ld) in &[(900, 1000, 37, 40), (50, 60, 37, 37), (700, 650, 44, 50)] {
+            let (phi1, phi2) = (values(n1 * ld, 1), values(n2 * ld, 2));
+            let mass1: Vec<f64> = values(n1, 3).iter().map(|v| v + 1.0).collect();
+            let t12: Vec<usize> = (0..n1).map(|x| (x * 7919 + 13) % n2).collect();
+            let mut work = vec![0.0; 2 * pulled_back_req(k)];
+            let mut c21t = vec![0.0; k * k];
+            pulled_back_fmap(&phi1, ld, &mass1, &phi2, ld, &t12, k, &mut work, &mut c21t);
+            let mut want = vec![0.0f64; k * k];
+            for (x, &tx) in t12.iter().enumerate() {
+                for b in 0..k {
+                    for a in 0..k {
+                        want[b * k + a] += (mass1[x] * phi1[x * ld + a]) * phi2[tx * ld + b];
+                    }
+                }
             }
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&c21t), bits(&want), "C21, {n1} × {k}");
+            let mut pts = vec![0.0; n2 * k];
+            embed_points(&phi2, ld, k, &c21t, &mut pts);
+            let want: Vec<f64> = (0..n2 * k)
+                .map(|e| {
+                    let (j, a) = (e / k, e % k);
+                    (0..k).map(|b| phi2[j * ld + b] * c21t[b * k + a]).sum()
+                })
+                .collect();
+            assert_eq!(bits(&pts), bits(&want), "points, {n2} × {k}");
         }
     }
 }

@@ -9,10 +9,13 @@
 //! - [`cholesky`]: dense Hermitian Cholesky factorisation and solve (real or complex).
 //! - [`gemm`]: the packed, cache-blocked matrix multiply on strided views with SIMD
 //!   micro-kernels (AVX-512, AVX2+FMA, wasm simd128, portable) that DiffusionNet runs on.
+//! - [`ordered`]: register-tiled products whose sums keep a fixed order (the same bits on
+//!   every platform), for ZoomOut.
 
 mod band_eig;
 mod cholesky;
 pub mod gemm;
+pub(crate) mod ordered;
 mod sym_eig;
 
 pub use band_eig::{
