@@ -765,7 +765,7 @@ fn a_leg_swap_is_matched_the_other_way() {
 #[test]
 fn pairs_above_the_refinement_limit_get_the_networks_map() {
     // Above `matching::REFINE_MAX_VERTICES` (10 000 working vertices) ZoomOut is quadratic
-    // (45 s at 28k): the default hands over the network's map, as `--no-zoomout` does.
+    // (half a minute at 28k): the default hands over the network's map, as `--no-zoomout` does.
     let d = dir("refine_limit");
     ok(&duofm(&["demo", "--level", "5", "--out-dir", s(&d)]));
     let (a, b) = (d.join("demo_a.off"), d.join("demo_b.off"));

@@ -66,9 +66,9 @@ pub const REPAIR_ZOOMOUT: (usize, usize, usize) = (30, 100, 10);
 
 /// The repair and ZoomOut run only when both working meshes have at most this many
 /// vertices: ZoomOut searches all target vertices for every source vertex (quadratic), which
-/// takes seconds at 5 000 vertices and minutes at 50 000 (45 s for TOSCA's 28k cat pair on
-/// two cores, against 1.5 s for the whole match without it). Larger pairs get the network's
-/// map, whatever the [`Refinement`].
+/// takes about a second at 5 000 vertices and half a minute at 28 000 (TOSCA's cat pair, two
+/// cores: `cargo bench --bench zoomout`), against 1.5 s for that pair's whole match without
+/// it. Larger pairs get the network's map, whatever the [`Refinement`].
 pub const REFINE_MAX_VERTICES: usize = 10_000;
 
 /// A map the repair leaves looking broken is replaced by the pair matched the other way and
