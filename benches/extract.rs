@@ -6,16 +6,11 @@
 //! `cargo bench --bench extract -- A.npz B.npz [K] [ROUNDS]` (the `.npz` of `duofm spectrum`;
 //! defaults K = 50, ROUNDS = 3; the medians are printed).
 
-use duofm_kernel::correspondence::{nearest_exact, KdTree};
-use duofm_kernel::io::shape_npz::ShapeData;
-use std::time::Instant;
+mod common;
 
-fn leading(d: &ShapeData, k: usize) -> Vec<f64> {
-    let (n, ld) = (d.n(), d.evals.len());
-    (0..n)
-        .flat_map(|i| d.evecs[i * ld..i * ld + k].iter().copied())
-        .collect()
-}
+use common::{arg_or, leading, positional, shape};
+use duofm_kernel::correspondence::{nearest_exact, KdTree};
+use std::time::Instant;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -23,21 +18,10 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
-    if args.len() < 2 {
-        eprintln!("usage: cargo bench --bench extract -- A.npz B.npz [K] [ROUNDS]");
-        std::process::exit(2);
-    }
-    let load = |p: &str| {
-        let b = std::fs::read(p).unwrap_or_else(|e| panic!("{p}: {e}"));
-        ShapeData::from_npz(&b).unwrap_or_else(|e| panic!("{p}: {e}"))
-    };
-    let (a, b) = (load(&args[0]), load(&args[1]));
-    let k: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(50);
-    let rounds: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(3);
+    let args = positional(2, "cargo bench --bench extract -- A.npz B.npz [K] [ROUNDS]");
+    let (a, b) = (shape(&args[0]), shape(&args[1]));
+    let k: usize = arg_or(&args, 2, 50);
+    let rounds: usize = arg_or(&args, 3, 3);
     let (q, p) = (leading(&a, k), leading(&b, k));
     println!("{} queries, {} points, {k} dimensions", a.n(), b.n());
     let (mut t_tree, mut t_blocked) = (Vec::new(), Vec::new());

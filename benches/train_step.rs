@@ -9,8 +9,10 @@
 //! map layers and loss with gradients; one full step (both shapes, maps, loss, backward,
 //! Adam) on one thread and on two.
 
+mod common;
+
+use common::{arg_or, positional, shape};
 use duofm_kernel::fmap::FmapParams;
-use duofm_kernel::io::shape_npz::ShapeData;
 use duofm_kernel::nn::{DiffusionNet, Mode, NetConfig, Tape};
 use duofm_kernel::train::{TrainShape, Trainer};
 use std::time::Instant;
@@ -27,20 +29,10 @@ fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
-    if args.len() < 2 {
-        eprintln!("usage: cargo bench --bench train_step -- A.npz B.npz [REPS]");
-        std::process::exit(2);
-    }
-    let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
+    let args = positional(2, "cargo bench --bench train_step -- A.npz B.npz [REPS]");
+    let reps: usize = arg_or(&args, 2, 5);
     let fm = FmapParams::default();
-    let load = |p: &str| {
-        let d = ShapeData::from_npz(&std::fs::read(p).unwrap()).unwrap();
-        TrainShape::new(&d, &fm).unwrap()
-    };
+    let load = |p: &str| TrainShape::new(&shape(p), &fm).unwrap();
     let (a, b) = (load(&args[0]), load(&args[1]));
     println!("shapes: {} and {} vertices", a.n(), b.n());
     // DUOFM_MODEL=weights.safetensors times a trained network instead of a fresh one.

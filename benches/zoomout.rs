@@ -6,33 +6,17 @@
 //! `cargo bench --bench zoomout -- A.npz B.npz [ROUNDS]` (the `.npz` of `duofm spectrum`;
 //! default ROUNDS = 3; the median is printed).
 
+mod common;
+
+use common::{arg_or, leading, positional, shape};
 use duofm_kernel::correspondence::{nearest_exact, zoomout};
-use duofm_kernel::io::shape_npz::ShapeData;
 use duofm_kernel::matching::ZOOMOUT;
 use std::time::Instant;
 
-fn leading(d: &ShapeData, k: usize) -> Vec<f64> {
-    let (n, ld) = (d.n(), d.evals.len());
-    (0..n)
-        .flat_map(|i| d.evecs[i * ld..i * ld + k].iter().copied())
-        .collect()
-}
-
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
-    if args.len() < 2 {
-        eprintln!("usage: cargo bench --bench zoomout -- A.npz B.npz [ROUNDS]");
-        std::process::exit(2);
-    }
-    let load = |p: &str| {
-        let b = std::fs::read(p).unwrap_or_else(|e| panic!("{p}: {e}"));
-        ShapeData::from_npz(&b).unwrap_or_else(|e| panic!("{p}: {e}"))
-    };
-    let (a, b) = (load(&args[0]), load(&args[1]));
-    let rounds: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(3);
+    let args = positional(2, "cargo bench --bench zoomout -- A.npz B.npz [ROUNDS]");
+    let (a, b) = (shape(&args[0]), shape(&args[1]));
+    let rounds: usize = arg_or(&args, 2, 3);
     let (k0, k1, step) = ZOOMOUT;
     let (ka, kb) = (a.evals.len(), b.evals.len());
     let k1 = k1.min(ka).min(kb);

@@ -51,6 +51,8 @@ pub mod precompute;
 pub mod scalar;
 mod small_sort;
 pub mod sparse;
+#[cfg(test)]
+mod test_values;
 pub mod train;
 
 pub use error::{Error, Result};

@@ -278,18 +278,7 @@ fn embed_points(phi2: &[f64], ld2: usize, k: usize, c21t: &[f64], pts: &mut [f64
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn values(n: usize, seed: u64) -> Vec<f64> {
-        let mut x = seed;
-        (0..n)
-            .map(|_| {
-                x = x
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect()
-    }
+    use crate::test_values::uniform as values;
 
     /// ZoomOut's two products, in one or two parts, give the plain loops' bits (the map
     /// they decide must not depend on the machine or the threads).

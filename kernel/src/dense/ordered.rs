@@ -132,6 +132,7 @@ impl Product<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_values::uniform;
     use alloc::vec::Vec;
 
     /// The plain triple loop, `s` innermost and ascending.
@@ -157,17 +158,14 @@ mod tests {
         }
     }
 
+    /// Test values of magnitudes spread over 2^±20, so that the order of the sums shows in
+    /// the bits.
     fn values(n: usize, seed: u64) -> Vec<f64> {
-        let mut x = seed;
-        (0..n)
-            .map(|_| {
-                x = x
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                // Spread magnitudes so that the order of the sums shows in the bits.
-                let u = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                u * libm::exp2(((x >> 3) % 40) as f64 - 20.0)
-            })
+        let scales = uniform(n, seed ^ 0x9e37_79b9);
+        uniform(n, seed)
+            .iter()
+            .zip(&scales)
+            .map(|(u, s)| u * libm::exp2(libm::floor((s + 0.5) * 40.0) - 20.0))
             .collect()
     }
 
