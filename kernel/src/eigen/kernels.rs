@@ -882,19 +882,7 @@ pub(crate) fn gram<T: Scalar<Real = f64>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alloc::vec::Vec;
-
-    fn data(len: usize, seed: u64) -> Vec<f64> {
-        let mut z = seed;
-        (0..len)
-            .map(|_| {
-                z = z
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
-                (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect()
-    }
+    use crate::test_values::uniform as data;
 
     /// Whichever kernel the CPU gets (AVX-512 for blocks of 4, AVX2, portable) against the
     /// plain definition, across block widths, column counts off the 4-column groups and row
