@@ -2,6 +2,12 @@
 //! of at least two, else one after the other on the caller's thread (the same results
 //! either way: the jobs share no mutable state).
 
+/// Whether [`join`] with this thread budget runs its jobs on two threads (a caller that
+/// splits work only to share it out, or sizes a workspace per job, asks first).
+pub(crate) const fn forks(threads: usize) -> bool {
+    cfg!(feature = "parallel") && threads >= 2
+}
+
 /// Runs `a` and `b` and returns both results; `b` runs on a scoped second thread when
 /// `threads ≥ 2` and the `parallel` feature is enabled. A panic in `b` is resumed on the
 /// caller's thread.

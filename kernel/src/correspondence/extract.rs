@@ -162,7 +162,9 @@ pub fn zoomout(
     // The buffers of the largest step, allocated once; each step uses their leading parts.
     let kf = k_final;
     let mut c21t = vec![0.0f64; kf * kf];
-    let mut work = vec![0.0f64; 2 * pulled_back_req(kf)];
+    // One part's workspace per thread of the largest step (no smaller step splits if it does not).
+    let parts = if two_parts(n1, kf) { 2 } else { 1 };
+    let mut work = vec![0.0f64; parts * pulled_back_req(kf)];
     let mut q = vec![0.0f64; n1 * kf];
     let mut pts = vec![0.0f64; n2 * kf];
     let mut t = vec![0usize; n1];
@@ -198,13 +200,15 @@ const fn pulled_back_req(k: usize) -> usize {
     2 * PULL_ROWS * k
 }
 
-/// Whether ZoomOut's products of `n` rows on `k` eigenvectors are worth a second thread.
+/// Whether ZoomOut's products of `n` rows on `k` eigenvectors run on a second thread: when
+/// there is one ([`crate::par::forks`]) and the work is worth its start.
 fn two_parts(n: usize, k: usize) -> bool {
-    n * k * k >= 1 << 20
+    crate::par::forks(2) && n * k * k >= 1 << 20
 }
 
 /// ZoomOut's functional map from a vertex map, transposed (`c21t[b·k + a] = C21[a, b]`,
-/// `C21 = Φ1ᵀ M1 Φ2[T12]` on `k` eigenvectors; `work`: `2 · pulled_back_req(k)` floats):
+/// `C21 = Φ1ᵀ M1 Φ2[T12]` on `k` eigenvectors; `work`: `pulled_back_req(k)` floats for each
+/// part, two when [`two_parts`]):
 /// each entry the sum over `x` in order of `(m_x Φ1[x, a]) · Φ2[T12 x, b]`, one rounded
 /// product at a time (`dense::ordered`), so the same bits on every platform and with one
 /// thread or two (which take half of the rows `b` each).
@@ -220,6 +224,8 @@ fn pulled_back_fmap(
     work: &mut [f64],
     c21t: &mut [f64],
 ) {
+    // Each part weighs the source rows itself (`n·k` products against its `n·k·nb` sums)
+    // rather than sharing them and waiting for the other.
     let part = |b0: usize, nb: usize, work: &mut [f64], out: &mut [f64]| {
         out.fill(0.0);
         let (w, g) = work[..pulled_back_req(k)].split_at_mut(PULL_ROWS * k);
