@@ -34,6 +34,11 @@
 //! times the first one's. A map that looks healthy is refined by the same ZoomOut (the default; off,
 //! it is returned as the network gives it). A pair above
 //! [`REFINE_MAX_VERTICES`] gets the network's map: neither the repair nor ZoomOut runs.
+//!
+//! The repair's independent parts run side by side on two threads with the `parallel`
+//! feature (and one after the other without it, the same maps either way): the symmetry
+//! beside the descriptor map, the three smoothings of each beside one another, and the
+//! network's rounds beside the descriptor map's (BENCHMARKS.md, "Time").
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
@@ -369,31 +374,51 @@ fn repair_map(
     h: MapHealth,
 ) -> Result<(Vec<usize>, Repair)> {
     // What comes from descriptors first, while no other large buffer is alive: the target's
-    // symmetry and the descriptor map, each shape's WKS computed once for both.
-    let (sym, d) = {
-        let p = SymmetryParams::default();
-        let fm = match_params();
-        let fb = shape_wks(&b.data)?;
-        let db = Described {
-            data: &b.data,
-            pair: &b.pair,
-            wks: &fb,
-        };
-        let sym = self_symmetry(db, &fm, &p)?;
-        let fa = shape_wks(&a.data)?;
-        let da = Described {
-            data: &a.data,
-            pair: &a.pair,
-            wks: &fa,
-        };
-        (sym, descriptor_map(da, db, &fm, &p)?.0)
+    // symmetry and the descriptor map, independent, so side by side (one after the other
+    // without threads, in this order, so the source's WKS is computed only once the
+    // symmetry's buffers are gone); the target's WKS serves both.
+    let p = SymmetryParams::default();
+    let fm = match_params();
+    let fb = shape_wks(&b.data)?;
+    let db = Described {
+        data: &b.data,
+        pair: &b.pair,
+        wks: &fb,
     };
+    let (sym, d) = crate::par::join(
+        2,
+        || self_symmetry(db, &fm, &p),
+        || -> Result<Vec<usize>> {
+            let fa = shape_wks(&a.data)?;
+            let da = Described {
+                data: &a.data,
+                pair: &a.pair,
+                wks: &fa,
+            };
+            Ok(descriptor_map(da, db, &fm, &p)?.0)
+        },
+    );
+    let (sym, d) = (sym?, d?);
+    drop(fb);
     // Every candidate is compared as refined by the same ZoomOut: the network's map itself,
-    // its repair and the repaired descriptor map.
-    let mut zoomed = raw.clone();
-    refine_zoomout(a, b, &mut zoomed, REPAIR_ZOOMOUT)?;
-    let h0 = health(a, b, &zoomed)?;
-    let (t, cur, rounds, flipped) = symmetry_rounds(a, b, zoomed, h0, &sym)?;
+    // its repair and the repaired descriptor map. The network's and the descriptor map's
+    // rounds are independent: side by side.
+    let (network, described) = crate::par::join(
+        2,
+        || -> Result<_> {
+            let mut zoomed = raw.clone();
+            refine_zoomout(a, b, &mut zoomed, REPAIR_ZOOMOUT)?;
+            let h0 = health(a, b, &zoomed)?;
+            let (t, cur, rounds, flipped) = symmetry_rounds(a, b, zoomed, h0, &sym)?;
+            Ok((t, h0, cur, rounds, flipped))
+        },
+        || -> Result<_> {
+            let dh0 = health(a, b, &d)?;
+            symmetry_rounds(a, b, d, dh0, &sym)
+        },
+    );
+    let (t, h0, cur, rounds, flipped) = network?;
+    let (d, dh, d_rounds, d_flipped) = described?;
     let rep = Repair {
         mirrored_before: h.mirrored,
         mirrored_after: cur.mirrored,
@@ -410,8 +435,6 @@ fn repair_map(
     let repaired = rounds > 0 && repair_score(&cur) < repair_score(&h0);
     let network = if repaired { cur } else { h0 };
     let tears_at_most = h.jumps.max(network.jumps);
-    let dh0 = health(a, b, &d)?;
-    let (d, dh, d_rounds, d_flipped) = symmetry_rounds(a, b, d, dh0, &sym)?;
     // The map handed over gets its last ZoomOut, on the whole spectrum.
     let finish = |mut t: Vec<usize>, rep: Repair| -> Result<(Vec<usize>, Repair)> {
         refine_zoomout(a, b, &mut t, ZOOMOUT)?;

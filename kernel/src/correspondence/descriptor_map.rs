@@ -142,8 +142,10 @@ pub(crate) fn best_candidate(
             what: "descriptor map: fewer eigenpairs than the map's size",
         });
     }
-    let mut best: Option<(Vec<usize>, f64)> = None;
-    for &k_smooth in &p.smoothings {
+    // The smoothings' maps are independent: the first on this thread, the others beside it
+    // (each search still splits its queries in two), then compared in order, so the same
+    // map is kept with one thread or several.
+    let scored = |k_smooth: usize| -> Result<(Vec<usize>, f64)> {
         let o = OrientationParams {
             k_smooth: k_smooth.min(ld),
             ..p.orientation
@@ -161,6 +163,17 @@ pub(crate) fn best_candidate(
         } else {
             h.mirrored + JUMPS_WEIGHT * h.jumps
         };
+        Ok((t, score))
+    };
+    let [s0, s1, s2] = p.smoothings;
+    let (r0, (r1, r2)) = crate::par::join(
+        2,
+        || scored(s0),
+        || crate::par::join(2, || scored(s1), || scored(s2)),
+    );
+    let mut best: Option<(Vec<usize>, f64)> = None;
+    for r in [r0, r1, r2] {
+        let (t, score) = r?;
         if best.as_ref().is_none_or(|b| score < b.1) {
             best = Some((t, score));
         }
