@@ -97,6 +97,16 @@ impl Report {
                 "; repair tried, the network's map kept, refined by ZoomOut (no repaired map scored better)"
                     .to_string()
             }
+            Some(r) if r.from_anchors => format!(
+                "; repaired: mirrored {:.1} % → {:.1} % (remapped from the anchors the map keeps consistent{}: it distorts geodesic distances less)",
+                100.0 * r.mirrored_before,
+                100.0 * r.mirrored_after,
+                if r.from_reverse {
+                    ", after matching the other way"
+                } else {
+                    ""
+                }
+            ),
             Some(r) if r.from_reverse => format!(
                 "; repaired: mirrored {:.1} % → {:.1} % (matched the other way, target → source, and turned around: it distorts geodesic distances less)",
                 100.0 * r.mirrored_before,
@@ -145,14 +155,15 @@ impl Report {
             warnings.join(","),
             match self.repair {
                 Some(r) => format!(
-                    "{{\"applied\":{},\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{},\"from_descriptors\":{},\"from_reverse\":{}}}",
+                    "{{\"applied\":{},\"mirrored_before\":{},\"mirrored_after\":{},\"rounds\":{},\"flipped\":{},\"from_descriptors\":{},\"from_reverse\":{},\"from_anchors\":{}}}",
                     r.applied,
                     num(r.mirrored_before),
                     num(r.mirrored_after),
                     r.rounds,
                     r.flipped,
                     r.from_descriptors,
-                    r.from_reverse
+                    r.from_reverse,
+                    r.from_anchors
                 ),
                 None => "null".to_string(),
             }

@@ -763,6 +763,20 @@ fn a_leg_swap_is_matched_the_other_way() {
 }
 
 #[test]
+fn a_swapped_leg_is_set_right_from_the_consistent_anchors() {
+    // TOSCA_r michael7 → michael9: one leg is misplaced whichever way the pair is matched
+    // (16.8); the rest of the map keeps the geodesic distances between its farthest-point
+    // anchors, and the remap from those anchors sets the leg right.
+    let Some(p) = eval_tosca_pair("anchors", "michael7", "michael9") else {
+        return;
+    };
+    let rep = &p["health"]["repair"];
+    assert_eq!(rep["from_anchors"], true, "{p}");
+    let e = p["error_x100"].as_f64().unwrap();
+    assert!(e < 5.0, "michael7 → michael9: error ×100 {e}");
+}
+
+#[test]
 fn pairs_above_the_refinement_limit_get_the_networks_map() {
     // Above `matching::REFINE_MAX_VERTICES` (10 000 working vertices) ZoomOut is quadratic
     // (half a minute at 28k): the default hands over the network's map, as `--no-zoomout` does.

@@ -389,7 +389,9 @@ function showHealth(result, json) {
   // What the orientation repair did to a map that looked broken (null: it did not run).
   const r = h.repair;
   const repaired = !r ? '' : r.applied
-    ? ` The network's map looked mirrored on ${pct(r.mirrored_before)} of the surface; ${r.from_reverse
+    ? ` The network's map looked mirrored on ${pct(r.mirrored_before)} of the surface; ${r.from_anchors
+      ? 'a part of it was set right from the points the map keeps consistent with one another (their geodesic distances), which distorts geodesic distances less'
+      : r.from_reverse
       ? 'it was replaced by the pair matched the other way (target → source) and turned around, which distorts geodesic distances less'
       : r.from_descriptors
         ? 'it was replaced by the map from descriptors alone (WKS and its orientation), which looked healthier'

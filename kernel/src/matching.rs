@@ -31,8 +31,13 @@
 //! map is handed over instead when its geodesic distortion
 //! (`correspondence::geodesic_distortion`: the mean change of geodesic distances, blind to
 //! a mirror image but not to a part sent to the wrong place) is below [`REVERSE_MARGIN`]
-//! times the first one's. A map that looks healthy is refined by the same ZoomOut (the default; off,
-//! it is returned as the network gives it). A pair above
+//! times the first one's. The map chosen, when it still looks broken, is remapped from the
+//! anchors it keeps consistent (`correspondence::anchor_remap`: the geodesic distances to
+//! the farthest-point anchors whose mutual distances it keeps) and refined by ZoomOut; that
+//! map is handed over when it keeps at least [`ANCHOR_KEEP`] of the source's area where the
+//! map had it, tears no more of its edges and distorts geodesic distances below
+//! [`REVERSE_MARGIN`] times as much. A map that looks healthy is refined by the same ZoomOut
+//! (the default; off, it is returned as the network gives it). A pair above
 //! [`REFINE_MAX_VERTICES`] gets the network's map: neither the repair nor ZoomOut runs.
 //!
 //! The repair's independent parts run side by side on two threads with the `parallel`
@@ -42,9 +47,9 @@
 
 use crate::correspondence::symmetry::JUMPS_WEIGHT;
 use crate::correspondence::{
-    descriptor_map, geodesic_distortion, invert_map, low_pass, map_from_fmap, map_health,
-    repair_with_symmetry, self_symmetry, vertex_orientation, zoomout, Described, EdgeGraph,
-    MapHealth, SymmetryParams,
+    anchor_remap, descriptor_map, geodesic_distortion, invert_map, low_pass, map_from_fmap,
+    map_health, repair_with_symmetry, self_symmetry, vertex_orientation, zoomout, AnchorParams,
+    Described, EdgeGraph, MapHealth, SymmetryParams,
 };
 use crate::descriptors::shape_wks;
 use crate::fmap::{pair_loss, FmapParams, PairOutput, PairShape};
@@ -80,6 +85,24 @@ pub const REFINE_MAX_VERTICES: usize = 10_000;
 /// turned around only when that one's geodesic distortion is below this share of its own:
 /// a clear margin, so that two maps about as good do not trade places on noise.
 pub const REVERSE_MARGIN: f64 = 0.98;
+
+/// The anchor remap (`correspondence::anchor_remap`) of a map the repair leaves looking
+/// broken is handed over only when it keeps at least this share of the source's area within
+/// [`ANCHOR_RADIUS`] of where that map sent it (and tears no more of its edges): it is meant
+/// to set a misplaced part right, and a remap that moves much of the surface trusted too
+/// little of the map. A person turned front to back (and so left to right, orientation kept)
+/// is nearly an isometry, which neither the health report nor the geodesic distortion sees:
+/// on TOSCA_r such remaps kept 0.46–0.51 of the area. Of the 17 other remaps (of the 44
+/// maps the repair left broken) that distorted less, the four that made cat maps worse
+/// (4.8 → 8.4, 3.9 → 10.9, 5.8 → 8.4, 10.5 → 12.8) kept 0.57–0.71, and 9 of the 10 that
+/// set a part right 0.81–0.97: the bound gives up the tenth (michael19 → 5 kept 0.60:
+/// 23.6 → 4.6) rather than make maps worse. The tear test drops three that were worse by
+/// 0.7–1.0 (and one better, cat1 → 5: 7.3 → 5.0).
+pub const ANCHOR_KEEP: f64 = 0.75;
+
+/// The distance (on the unit-area target, straight-line) within which a vertex's image
+/// counts as kept by [`ANCHOR_KEEP`].
+pub const ANCHOR_RADIUS: f64 = 0.05;
 
 /// Farthest-point sources of the geodesic distortion that compares the two directions
 /// (`2 ×` this many Dijkstra runs per map).
@@ -141,6 +164,12 @@ pub struct Repair {
     /// broken and the other one distorts geodesic distances clearly less
     /// ([`REVERSE_MARGIN`]).
     pub from_reverse: bool,
+    /// Whether the map returned is the remap from the anchors that the map the steps above
+    /// chose keeps consistent (`correspondence::anchor_remap`, refined by ZoomOut): it is
+    /// when that map still looked broken and the remap keeps most of it ([`ANCHOR_KEEP`]),
+    /// tears no more and distorts geodesic distances clearly less ([`REVERSE_MARGIN`]).
+    /// `mirrored_after` is the remap's; the other figures describe the map it came from.
+    pub from_anchors: bool,
 }
 
 /// The figure the repair compares candidate maps by (smaller is better): the mirrored share
@@ -262,7 +291,12 @@ pub fn vertex_map_and_fmap(
 /// by ZoomOut even without `r.zoomout`) and
 /// turned around (`correspondence::invert_map`): that one is handed over instead when its
 /// geodesic distortion (`correspondence::geodesic_distortion`, [`DISTORTION_SOURCES`]
-/// sources) is below [`REVERSE_MARGIN`] times this one's.
+/// sources) is below [`REVERSE_MARGIN`] times this one's. The map chosen, when it still
+/// looks broken, is compared in turn with its remap from the anchors it keeps consistent
+/// (`correspondence::anchor_remap`, refined by [`ZOOMOUT`]): the remap is handed over when it
+/// keeps [`ANCHOR_KEEP`] of the source's area within [`ANCHOR_RADIUS`] of the map's images,
+/// tears no more of the source's edges (`jumps`) and its distortion is below
+/// [`REVERSE_MARGIN`] times the map's.
 pub fn vertex_map_refined(
     a: &Prepared,
     b: &Prepared,
@@ -285,7 +319,7 @@ pub fn vertex_map_refined(
     let gb = EdgeGraph::new(&b.data.vertices, &b.data.faces)?;
     let here = geodesic_distortion(&ga, &a.data.mass, &gb, &t, DISTORTION_SOURCES)?;
     let there = geodesic_distortion(&ga, &a.data.mass, &gb, &turned, DISTORTION_SOURCES)?;
-    if there < REVERSE_MARGIN * here {
+    let (t, rep, here) = if there < REVERSE_MARGIN * here {
         // The figures say how the map handed over was made: the other way's repair (none
         // when that direction's map looked healthy), from this direction's network map.
         let back_rep = back_rep.unwrap_or(Repair {
@@ -303,9 +337,54 @@ pub fn vertex_map_refined(
             from_descriptors: back_rep.from_descriptors,
             ..rep
         };
-        return Ok((turned, o, Some(rep)));
+        (turned, rep, there)
+    } else {
+        (t, rep, here)
+    };
+    // The map chosen, remapped from the anchors it keeps consistent: it sets a misplaced
+    // part right from the rest, and is handed over when it keeps most of the map where it
+    // was, tears no more of the source's edges and distorts geodesic distances clearly less.
+    let mut remap = anchor_remap(&ga, &gb, &t, &AnchorParams::default())?;
+    refine_zoomout(a, b, &mut remap, ZOOMOUT)?;
+    if kept_share(&a.data.mass, &b.data.vertices, &t, &remap) < ANCHOR_KEEP {
+        return Ok((t, o, Some(rep)));
+    }
+    let (hr, ht) = (health(a, b, &remap)?, health(a, b, &t)?);
+    if hr.jumps > ht.jumps {
+        return Ok((t, o, Some(rep)));
+    }
+    let moved = geodesic_distortion(&ga, &a.data.mass, &gb, &remap, DISTORTION_SOURCES)?;
+    if moved < REVERSE_MARGIN * here {
+        let rep = Repair {
+            mirrored_after: hr.mirrored,
+            applied: true,
+            from_anchors: true,
+            ..rep
+        };
+        return Ok((remap, o, Some(rep)));
     }
     Ok((t, o, Some(rep)))
+}
+
+/// The share of the source's mass (`mass`, one per source vertex) whose image under `u` lies
+/// within [`ANCHOR_RADIUS`] (straight-line, on the target's vertices `vb`) of its image
+/// under `t`.
+fn kept_share(mass: &[f64], vb: &[[f64; 3]], t: &[usize], u: &[usize]) -> f64 {
+    let r2 = ANCHOR_RADIUS * ANCHOR_RADIUS;
+    let (mut near, mut all) = (0.0, 0.0);
+    for ((&m, &i), &j) in mass.iter().zip(t).zip(u) {
+        let (p, q) = (vb[i], vb[j]);
+        let d2: f64 = (0..3).map(|c| (p[c] - q[c]) * (p[c] - q[c])).sum();
+        if d2 < r2 {
+            near += m;
+        }
+        all += m;
+    }
+    if all > 0.0 {
+        near / all
+    } else {
+        0.0
+    }
 }
 
 /// One direction of [`vertex_map_refined`]: the network's map, repaired or refined.
@@ -427,6 +506,7 @@ fn repair_map(
         applied: true,
         from_descriptors: false,
         from_reverse: false,
+        from_anchors: false,
     };
     // The repaired network map counts only if it scores better than the network's map
     // refined alone; then the descriptor map, repaired the same way, replaces whichever

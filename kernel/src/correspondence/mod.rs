@@ -11,7 +11,8 @@
 //! - [`vts`]: the `.vts` ground-truth files (one 1-based vertex index per template point);
 //! - [`health`]: a map's health without ground truth (orientation kept, coverage,
 //!   continuity); [`distortion`]: how much a map changes geodesic distances;
-//! - [`inverse`]: a map turned around (`T_AB` from `T_BA`);
+//! - [`inverse`]: a map turned around (`T_AB` from `T_BA`); [`anchor_remap`]: a map
+//!   remapped from the anchors it keeps consistent (geodesic distances to them);
 //! - [`symmetry`]: a shape's intrinsic reflective symmetry; [`descriptor_map`]: an
 //!   orientation-preserving map between two shapes from descriptors alone;
 //!   [`orientation_repair`]: sending the reversed part of a map through the symmetry;
@@ -23,6 +24,7 @@
 //! `T12` is a slice with one target vertex (0-based) per source vertex; template point `k`
 //! matches `vts1[k]` on shape 1 with `vts2[k]` on shape 2 (all 0-based once parsed).
 
+pub mod anchor_remap;
 pub mod descriptor_map;
 pub mod distortion;
 pub mod extract;
@@ -36,6 +38,7 @@ pub mod orientation_repair;
 pub mod symmetry;
 pub mod vts;
 
+pub use anchor_remap::{anchor_remap, AnchorParams};
 pub use descriptor_map::{descriptor_map, Described};
 pub use distortion::geodesic_distortion;
 pub use extract::{map_from_fmap, nearest_rows, zoomout};
