@@ -190,18 +190,10 @@ mod tests {
     use super::*;
     use crate::correspondence::geodesic_distortion;
 
-    /// A bumpy sphere (162 vertices) with no symmetry but the mirror `x → −x`.
+    /// The distortion tests' bumpy sphere (162 vertices, only the mirror `x → −x`).
     fn shape() -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
-        let m = crate::mesh::shapes::icosphere(2);
-        let v = m
-            .vertices()
-            .iter()
-            .map(|p| {
-                let r = 1.0 + 0.3 * p[1] + 0.2 * p[2] * p[2];
-                [r * p[0], r * p[1], r * p[2]]
-            })
-            .collect();
-        (v, m.faces().iter().map(|f| f.map(|i| i as usize)).collect())
+        let (v, f, _) = crate::correspondence::distortion::tests::shape();
+        (v, f)
     }
 
     #[test]

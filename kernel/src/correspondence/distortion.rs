@@ -96,13 +96,13 @@ pub fn geodesic_distortion(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use alloc::vec::Vec;
 
     /// A bumpy sphere (162 vertices, no symmetry but the mirror `x → −x`), its faces and
-    /// unit vertex masses.
-    fn shape() -> (Vec<[f64; 3]>, Vec<[usize; 3]>, Vec<f64>) {
+    /// unit vertex masses (shared by the anchor remap's tests).
+    pub(crate) fn shape() -> (Vec<[f64; 3]>, Vec<[usize; 3]>, Vec<f64>) {
         let m = crate::mesh::shapes::icosphere(2);
         let v: Vec<[f64; 3]> = m
             .vertices()
