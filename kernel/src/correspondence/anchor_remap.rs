@@ -55,9 +55,9 @@ impl Default for AnchorParams {
     }
 }
 
-/// The anchors of [`anchor_remap`] (module docs) that the map `t` keeps consistent, with
-/// their distances: `(anchors, da, db)`, `da` holding `d_A(aᵣ, ·)` (`na` per kept anchor)
-/// and `db` holding `d_B(T aᵣ, ·)` (`nb` per kept anchor).
+/// The anchors of [`anchor_remap`] (module docs) and the ones the map `t` keeps consistent:
+/// `(kept, da, db)`, `kept` the rows (in anchor order) of `da`, which holds `d_A(aᵣ, ·)` (`na`
+/// per anchor), and of `db`, which holds `d_B(T aᵣ, ·)` (`nb` per anchor).
 fn consistent_anchors(
     graph_a: &EdgeGraph,
     graph_b: &EdgeGraph,
@@ -122,13 +122,7 @@ fn consistent_anchors(
         }
         kept.remove(worst);
     }
-    let pick = |d: &[f64], n: usize| -> Vec<f64> {
-        kept.iter()
-            .flat_map(|&r| d[r * n..(r + 1) * n].iter().copied())
-            .collect()
-    };
-    let (ka, kb) = (pick(&da, na), pick(&db, nb));
-    Ok((kept.iter().map(|&r| anchors[r]).collect(), ka, kb))
+    Ok((kept, da, db))
 }
 
 /// The remap of `t` (one vertex of `B` per vertex of `A`) from the anchors it keeps
@@ -166,15 +160,16 @@ pub fn anchor_remap(
     // Descriptions row by row (a vertex's distances to the kept anchors); a vertex another
     // component holds gets the largest finite distance of its shape instead of infinity.
     let rows = |d: &[f64], n: usize| -> Vec<f64> {
-        let cap = d
+        let cap = kept
             .iter()
+            .flat_map(|&r| &d[r * n..(r + 1) * n])
             .filter(|v| v.is_finite())
             .fold(0.0f64, |m, &v| m.max(v));
         let mut x = vec![0.0; n * k];
-        for r in 0..k {
+        for (c, &r) in kept.iter().enumerate() {
             for v in 0..n {
                 let d = d[r * n + v];
-                x[v * k + r] = if d.is_finite() { d } else { cap };
+                x[v * k + c] = if d.is_finite() { d } else { cap };
             }
         }
         x
